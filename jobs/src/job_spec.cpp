@@ -251,7 +251,8 @@ json optimizer_defaults(const std::string& type) {
             {"w_min", 0.4},
             {"inertia_form", "seed_eq9"},
             {"velocity_clamp", 0.2},
-            {"boundary", "clamp"}};
+            {"boundary", "clamp"},
+            {"prune", true}};
   }
   if (type == "nlopt") return {{"xtol_rel", 0.0}, {"ftol_rel", 0.0}};
   if (type == "ssa") {

@@ -31,10 +31,6 @@ BaseRates base_rates(const Model& model) {
   return br;
 }
 
-Mat3 wheel_inertia(const BaseParams& b) {
-  return Vec3(b.motor_inertia, b.wheel_spin_inertia, b.motor_inertia).asDiagonal();
-}
-
 // Linear-velocity Jacobian of a point p fixed in B with respect to (wR, wL): columns
 // kv x + kw z x p and kv x - kw z x p.
 void base_point_jacobian(const BaseRates& br, const Vec3& p, Jac& Jv) {
@@ -115,76 +111,82 @@ void mass_matrix_from_kinematics(const Model& model, Data& data) {
   }
 }
 
-// Newton-Euler recursion assuming arm_kinematics() has filled data for this q.
-void rnea_from_kinematics(const Model& model, Data& data, const VecV& eta, const VecV& eta_dot,
-                          bool with_gravity, VecV& out) {
+// Newton-Euler recursion assuming arm_kinematics() has filled data for this q. kAccel = false:
+// eta_dot is taken as zero (h = Cbar eta + Gbar) and not read.
+template <bool kAccel>
+void rnea_from_kinematics(const Model& model, const Data& data, const VecV& eta,
+                          const VecV* eta_dot, bool with_gravity, VecV& out) {
   const int nv = model.nv(), n = model.num_links(), va = model.arm_v_offset();
   const BaseRates br = base_rates(model);
-  out.setZero(nv);
-  // Gravity enters as an upward acceleration of the base (the usual RNEA device).
-  const Vec3 g_up(0.0, 0.0, with_gravity ? model.gravity() : 0.0);
-  Vec3 a0 = g_up, omega = Vec3::Zero(), alpha = Vec3::Zero();
+  out.resize(nv);
+  auto acc = [&](int i) { return kAccel ? (*eta_dot)(i) : 0.0; };
+  // Gravity enters as an upward acceleration of the base (the usual RNEA device). The base
+  // moves in the plane: omega = (0, 0, w), alpha = (0, 0, w_dot), a0 = (v_dot, v w, g).
+  const double g = with_gravity ? model.gravity() : 0.0;
+  double v = 0.0, w = 0.0, vd = 0.0, wd = 0.0;
   if (!model.fixed_base()) {
-    const double v = br.kv * (eta(0) + eta(1)), w = br.kw * (eta(0) - eta(1));
-    const double vd = br.kv * (eta_dot(0) + eta_dot(1)), wd = br.kw * (eta_dot(0) - eta_dot(1));
-    a0 += Vec3(vd, v * w, 0.0);
-    omega.z() = w;
-    alpha.z() = wd;
+    v = br.kv * (eta(0) + eta(1));
+    w = br.kw * (eta(0) - eta(1));
+    vd = br.kv * (acc(0) + acc(1));
+    wd = br.kw * (acc(0) - acc(1));
   }
+  const Vec3 a0(vd, v * w, g);
+  // Acceleration of a point p fixed in B: a0 + alpha x p + omega x (omega x p).
   auto point_acc = [&](const Vec3& p) -> Vec3 {
-    return a0 + alpha.cross(p) + omega.cross(omega.cross(p));
+    return Vec3(a0.x() - wd * p.y() - w * w * p.x(), a0.y() + wd * p.x() - w * w * p.y(), a0.z());
   };
-  Vec3 F_total = Vec3::Zero(), N_total = Vec3::Zero();  // about the base origin
-  double spin[2] = {0.0, 0.0};
+  // Only the forward force F_x and the yaw moment N_z about the base origin reach the wheels.
+  double Fx = 0.0, Nz = 0.0, spin[2] = {0.0, 0.0};
   if (!model.fixed_base()) {
     const BaseParams& b = model.base();
-    const Vec3 pc(b.com_offset, 0.0, 0.0);
-    const Vec3 Fc = b.chassis_mass * point_acc(pc);
-    F_total += Fc;
-    N_total += Vec3(0.0, 0.0, b.chassis_yaw_inertia * alpha.z()) + pc.cross(Fc);
-    const Mat3 Iw = wheel_inertia(b);
+    // Chassis at (c, 0, 0): F = m a(pc), N_z = I_c w_dot + c F_y.
+    const Vec3 Fc = b.chassis_mass * point_acc(Vec3(b.com_offset, 0.0, 0.0));
+    Fx += Fc.x();
+    Nz += b.chassis_yaw_inertia * wd + b.com_offset * Fc.y();
+    // Wheels at (0, -+b, 0) spinning at theta_dot about y_B: with I_w = diag(I_m, I_s, I_m),
+    // N_w = I_w a_w + w_w x I_w w_w = (-I_s theta_dot w, I_s theta_ddot, I_m w_dot).
     for (int k = 0; k < 2; ++k) {
-      const Vec3 pw(0.0, k == 0 ? -b.half_track : b.half_track, 0.0);
-      const double th_d = eta(k), th_dd = eta_dot(k);
-      const Vec3 ww(0.0, th_d, omega.z());
-      const Vec3 aw(-omega.z() * th_d, th_dd, alpha.z());
-      const Vec3 Fw = b.wheel_mass * point_acc(pw);
-      const Vec3 Nw = Iw * aw + ww.cross(Iw * ww);
-      spin[k] = Nw.y();
-      F_total += Fw;
-      N_total += Nw + pw.cross(Fw);
+      const double py = k == 0 ? -b.half_track : b.half_track;
+      const Vec3 Fw = b.wheel_mass * point_acc(Vec3(0.0, py, 0.0));
+      spin[k] = b.wheel_spin_inertia * acc(k);
+      Fx += Fw.x();
+      Nz += b.motor_inertia * wd - py * Fw.x();
     }
   }
   if (n > 0) {
     // Forward pass: angular velocity/acceleration and CoM accelerations of every link.
     std::array<Vec3, kMaxArmLinks> F, N;
-    Vec3 w = omega, dw = alpha, a = point_acc(data.o[0]);
+    Vec3 om(0.0, 0.0, w), dom(0.0, 0.0, wd), a = point_acc(data.o[0]);
     for (int i = 0; i < n; ++i) {
       const Vec3 z = data.R[i].col(2);
-      const double qd = eta(va + i), qdd = eta_dot(va + i);
-      dw = dw + qdd * z + w.cross(qd * z);
-      w = w + qd * z;
+      const double qd = eta(va + i);
+      if (kAccel) {
+        dom += acc(va + i) * z + qd * om.cross(z);
+      } else {
+        dom += qd * om.cross(z);
+      }
+      om += qd * z;
       const Vec3 r = data.o[i + 1] - data.o[i];
-      a = a + dw.cross(r) + w.cross(w.cross(r));
+      a += dom.cross(r) + om.cross(om.cross(r));
       const Vec3 rc = data.com[i] - data.o[i + 1];
-      const Vec3 ac = a + dw.cross(rc) + w.cross(w.cross(rc));
+      const Vec3 ac = a + dom.cross(rc) + om.cross(om.cross(rc));
       const Mat3& I = data.inertia_B[i];
       F[i] = model.link(i).mass * ac;
-      N[i] = I * dw + w.cross(I * w);
+      N[i] = I * dom + om.cross(I * om);
     }
     // Backward pass: wrench of links i..n about joint i's origin o[i].
     Vec3 f = Vec3::Zero(), nn = Vec3::Zero();
     for (int i = n - 1; i >= 0; --i) {
-      nn = N[i] + (data.com[i] - data.o[i]).cross(F[i]) + nn + (data.o[i + 1] - data.o[i]).cross(f);
-      f = F[i] + f;
+      nn += N[i] + (data.com[i] - data.o[i]).cross(F[i]) + (data.o[i + 1] - data.o[i]).cross(f);
+      f += F[i];
       out(va + i) = nn.dot(data.R[i].col(2));
     }
-    F_total += f;
-    N_total += nn + data.o[0].cross(f);
+    Fx += f.x();
+    Nz += nn.z() + data.o[0].x() * f.y() - data.o[0].y() * f.x();
   }
   if (!model.fixed_base()) {
-    out(0) = br.kv * F_total.x() + br.kw * N_total.z() + spin[0];
-    out(1) = br.kv * F_total.x() - br.kw * N_total.z() + spin[1];
+    out(0) = br.kv * Fx + br.kw * Nz + spin[0];
+    out(1) = br.kv * Fx - br.kw * Nz + spin[1];
   }
 }
 
@@ -232,7 +234,7 @@ const VecV& inverse_dynamics(const Model& model, Data& data, const VecQ& q, cons
   check_size("inverse_dynamics: eta", eta.size(), model.nv());
   check_size("inverse_dynamics: eta_dot", eta_dot.size(), model.nv());
   arm_kinematics(model, data, q);
-  rnea_from_kinematics(model, data, eta, eta_dot, with_gravity, data.tau_id);
+  rnea_from_kinematics<true>(model, data, eta, &eta_dot, with_gravity, data.tau_id);
   return data.tau_id;
 }
 
@@ -240,8 +242,7 @@ const VecV& nonlinear_effects(const Model& model, Data& data, const VecQ& q, con
   check_size("nonlinear_effects: q", q.size(), model.nq());
   check_size("nonlinear_effects: eta", eta.size(), model.nv());
   arm_kinematics(model, data, q);
-  data.v_tmp.setZero(model.nv());
-  rnea_from_kinematics(model, data, eta, data.v_tmp, true, data.h);
+  rnea_from_kinematics<false>(model, data, eta, nullptr, true, data.h);
   return data.h;
 }
 
@@ -271,13 +272,12 @@ const VecV& forward_dynamics(const Model& model, Data& data, const VecQ& q, cons
   check_size("forward_dynamics: tau_external", tau_external.size(), model.nv());
   arm_kinematics(model, data, q);
   mass_matrix_from_kinematics(model, data);
-  data.v_tmp.setZero(model.nv());
-  rnea_from_kinematics(model, data, eta, data.v_tmp, true, data.h);
+  rnea_from_kinematics<false>(model, data, eta, nullptr, true, data.h);
   data.M_factor = data.Mbar;
   saturate(model, tau_cmd, data.tau_applied);
   friction_torques(model, eta, data.tau_friction);
-  data.tau_external = tau_external;
-  data.eta_dot = data.tau_applied - data.tau_friction + tau_external - data.h;
+  if (&tau_external != &data.tau_external) data.tau_external = tau_external;
+  data.eta_dot = data.tau_applied - data.tau_friction + data.tau_external - data.h;
   cholesky_solve_in_place(data.M_factor, data.eta_dot);
   return data.eta_dot;
 }

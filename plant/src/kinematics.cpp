@@ -1,5 +1,6 @@
 #include "plant/kinematics.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -18,12 +19,15 @@ void check_size(const char* what, Eigen::Index got, Eigen::Index expected) {
 void arm_kinematics(const Model& model, Data& data, const VecQ& q) {
   const int n = model.num_links();
   const double* qa = q.data() + model.arm_q_offset();
+  if (data.kinematics_valid && std::equal(qa, qa + n, data.kinematics_q.begin())) return;
   detail::arm_frames<double>(model, qa, data.R.data(), data.o.data());
   for (int i = 0; i < n; ++i) {
     const DhLink& l = model.link(i);
     data.com[i] = data.o[i + 1] + data.R[i + 1] * l.com;
     data.inertia_B[i] = data.R[i + 1] * l.inertia * data.R[i + 1].transpose();
   }
+  std::copy(qa, qa + n, data.kinematics_q.begin());
+  data.kinematics_valid = true;
 }
 
 Eigen::Isometry3d end_effector_pose_arm(const Model& model, const Eigen::VectorXd& q_arm) {

@@ -121,7 +121,7 @@ TEST(JobValidate, NonObjectsNeverThrow) {
 
 TEST(JobValidate, ExamplesAndPaperJobsAreValid) {
   size_t checked = 0;
-  for (const char* sub : {"jobs/examples", "jobs/paper"}) {
+  for (const char* sub : {"jobs/examples", "jobs/paper", "jobs/bench"}) {
     const fs::path dir = kSource / sub;
     if (!fs::exists(dir)) continue;
     for (const auto& entry : fs::directory_iterator(dir)) {

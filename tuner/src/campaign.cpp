@@ -49,6 +49,43 @@ void require_valid(const Options& o, const std::string& prefix) {
   if (!o.IsValid(&why)) throw std::invalid_argument(prefix + "." + why);
 }
 
+// Work counters as JSON (checkpoints and result records use the same keys).
+json stats_json(const EvaluationStats& s) {
+  return {{"candidates", s.candidates},
+          {"rollouts", s.rollouts},
+          {"rollouts_stopped_early", s.rollouts_stopped_early},
+          {"rollouts_abandoned", s.rollouts_abandoned},
+          {"rollouts_skipped", s.rollouts_skipped},
+          {"simulated_seconds", s.simulated_seconds},
+          {"simulated_seconds_saved", s.simulated_seconds_saved}};
+}
+
+EvaluationStats stats_from_json(const json& j) {
+  EvaluationStats s;
+  s.candidates = j.value("candidates", std::int64_t{0});
+  s.rollouts = j.value("rollouts", std::int64_t{0});
+  s.rollouts_stopped_early = j.value("rollouts_stopped_early", std::int64_t{0});
+  s.rollouts_abandoned = j.value("rollouts_abandoned", std::int64_t{0});
+  s.rollouts_skipped = j.value("rollouts_skipped", std::int64_t{0});
+  s.simulated_seconds = j.value("simulated_seconds", 0.0);
+  s.simulated_seconds_saved = j.value("simulated_seconds_saved", 0.0);
+  return s;
+}
+
+// a + (b - c), field by field.
+EvaluationStats add_difference(const EvaluationStats& a, const EvaluationStats& b,
+                               const EvaluationStats& c) {
+  EvaluationStats s = a;
+  s.candidates += b.candidates - c.candidates;
+  s.rollouts += b.rollouts - c.rollouts;
+  s.rollouts_stopped_early += b.rollouts_stopped_early - c.rollouts_stopped_early;
+  s.rollouts_abandoned += b.rollouts_abandoned - c.rollouts_abandoned;
+  s.rollouts_skipped += b.rollouts_skipped - c.rollouts_skipped;
+  s.simulated_seconds += b.simulated_seconds - c.simulated_seconds;
+  s.simulated_seconds_saved += b.simulated_seconds_saved - c.simulated_seconds_saved;
+  return s;
+}
+
 }  // namespace
 
 std::string OptimizerSpec::display_name() const {
@@ -84,6 +121,7 @@ std::unique_ptr<Optimizer> make_optimizer(const OptimizerSpec& spec, const Bound
     r.get("stagnation_iterations", &o.stagnation_iterations);
     r.get("stagnation_tolerance", &o.stagnation_tolerance);
     r.get("inject_initial_point", &inject);
+    r.get("prune", &o.prune);
     r.check_unknown();
     if (form == "seed_eq9")
       o.form = InertiaForm::kSeedEq9;
@@ -180,33 +218,21 @@ RunResult run_tuning(Evaluator& ev, const OptimizerSpec& spec, std::uint64_t see
                                   std::to_string(c.value("seed", std::uint64_t{0})) + ")");
     opt->restore_state(c.at("optimizer_state"));
     batch = c.at("batch").get<std::uint64_t>();
-    resumed.candidates = c.value("candidates", std::int64_t{0});
-    resumed.rollouts = c.value("rollouts", std::int64_t{0});
-    resumed.rollouts_stopped_early = c.value("rollouts_stopped_early", std::int64_t{0});
-    resumed.simulated_seconds = c.value("simulated_seconds", 0.0);
-    resumed.simulated_seconds_saved = c.value("simulated_seconds_saved", 0.0);
+    resumed = stats_from_json(c.value("work", json::object()));
   }
-  auto stats_now = [&] {
-    EvaluationStats s = resumed;
-    const EvaluationStats& e = ev.stats();
-    s.candidates += e.candidates - base_stats.candidates;
-    s.rollouts += e.rollouts - base_stats.rollouts;
-    s.rollouts_stopped_early += e.rollouts_stopped_early - base_stats.rollouts_stopped_early;
-    s.simulated_seconds += e.simulated_seconds - base_stats.simulated_seconds;
-    s.simulated_seconds_saved += e.simulated_seconds_saved - base_stats.simulated_seconds_saved;
-    return s;
-  };
+  auto stats_now = [&] { return add_difference(resumed, ev.stats(), base_stats); };
   const auto t0 = std::chrono::steady_clock::now();
   std::int64_t evals_at_start = opt->summary().evaluations;
   Eigen::MatrixXd X;
-  Eigen::VectorXd costs;
+  Eigen::VectorXd costs, thresholds;
   while (!opt->done()) {
     if (control.stop && control.stop->load()) {
       res.interrupted = true;
       break;
     }
     opt->ask(&X);
-    ev.evaluate(X, run_index, batch, &costs);
+    const bool prune = opt->prune_thresholds(&thresholds);
+    ev.evaluate(X, run_index, batch, &costs, prune ? &thresholds : nullptr);
     opt->tell(costs);
     ++batch;
     const Summary s = opt->summary();
@@ -218,11 +244,7 @@ RunResult run_tuning(Evaluator& ev, const OptimizerSpec& spec, std::uint64_t see
                                  {"batch", batch},
                                  {"evaluations", s.evaluations},
                                  {"best_cost", s.best_cost},
-                                 {"candidates", st.candidates},
-                                 {"rollouts", st.rollouts},
-                                 {"rollouts_stopped_early", st.rollouts_stopped_early},
-                                 {"simulated_seconds", st.simulated_seconds},
-                                 {"simulated_seconds_saved", st.simulated_seconds_saved},
+                                 {"work", stats_json(st)},
                                  {"optimizer_state", opt->save_state()}});
     }
     if (control.on_progress) {
@@ -300,12 +322,7 @@ json RunResult::to_json() const {
               {"tuning", scores(tuning)},
               {"validation", scores(validation)},
               {"rbf_fit", fits},
-              {"work",
-               {{"candidates", stats.candidates},
-                {"rollouts", stats.rollouts},
-                {"rollouts_stopped_early", stats.rollouts_stopped_early},
-                {"simulated_seconds", stats.simulated_seconds},
-                {"simulated_seconds_saved_by_early_stop", stats.simulated_seconds_saved}}}};
+              {"work", stats_json(stats)}};
 }
 
 }  // namespace tuner

@@ -5,12 +5,24 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "common/random.hpp"
+#include "tuner/pruning.hpp"
 
 namespace tuner {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+// Pruning: bound checks per rollout (every duration / kPruneChecks), and the relative margin a
+// bound must clear above the threshold (rounding of the bound vs the final metrics is ~1e-15).
+constexpr int kPruneChecks = 20;
+constexpr double kPruneMargin = 1e-9;
+
+}  // namespace
 
 RbfFitMode rbf_fit_mode_from_string(const std::string& name) {
   if (name == "none") return RbfFitMode::kNone;
@@ -164,7 +176,7 @@ controllers::Params Evaluator::params_for(const Eigen::VectorXd& x) const {
 }
 
 void Evaluator::evaluate(const Eigen::MatrixXd& X, std::uint64_t run, std::uint64_t batch,
-                         Eigen::VectorXd* costs) {
+                         Eigen::VectorXd* costs, const Eigen::VectorXd* prune_above) {
   const TuningProblem& pb = *problem_;
   const int n = static_cast<int>(X.cols());
   const int ns = static_cast<int>(pb.scenarios.size());
@@ -181,6 +193,78 @@ void Evaluator::evaluate(const Eigen::MatrixXd& X, std::uint64_t run, std::uint6
       });
     });
   }
+  costs->resize(n);
+  auto reference_of = [&](int s) {
+    return reference_values_.empty()
+               ? std::span<const double>()
+               : std::span<const double>(reference_values_[static_cast<size_t>(s)]);
+  };
+  auto count = [&](const RolloutResult& r) {
+    ++stats_.rollouts;
+    stats_.simulated_seconds += r.stop_time;
+    if (!r.completed()) {
+      ++stats_.rollouts_stopped_early;
+      if (r.reason == StopReason::kAbandoned) ++stats_.rollouts_abandoned;
+      stats_.simulated_seconds_saved += std::max(0.0, pb.simulation.duration - r.stop_time);
+    }
+  };
+  if (prune_above != nullptr && prune_above->size() != n)
+    throw std::invalid_argument("evaluate: prune_above has " + std::to_string(prune_above->size()) +
+                                " values for " + std::to_string(n) + " candidates");
+  if (prune_above != nullptr && (prune_above->array() < kInf).any()) {
+    // Candidate by candidate (scenarios in order, so the bound accumulates); candidates in
+    // parallel. Each outcome depends on its own rollouts only: deterministic.
+    struct Outcome {
+      std::vector<RolloutResult> results;  // the scenarios that ran
+      double cost = 0.0;
+    };
+    std::vector<Outcome> out(static_cast<size_t>(n));
+    const int period = std::max(1, rollout_samples(pb.simulation) / kPruneChecks);
+    impl_->arena->execute([&] {
+      tbb::parallel_for(0, n, [&](int i) {
+        Outcome& o = out[static_cast<size_t>(i)];
+        const double thr = (*prune_above)(i);
+        // Sum of scenario costs that proves cost >= thr, with a relative margin against the
+        // rounding differences between the bound and the final metrics.
+        const double target = ns * (thr + kPruneMargin * std::abs(thr));
+        std::vector<double> per;
+        double sum = 0.0;
+        bool pruned = false;
+        for (int s = 0; s < ns && !pruned; ++s) {
+          if (sum >= target) {
+            pruned = true;
+            break;
+          }
+          CostBoundMonitor monitor(period, pb.objective, reference_of(s),
+                                   impl_->true_plants[static_cast<size_t>(s)], pb.simulation,
+                                   target - sum);
+          o.results.push_back(rollout_prepared(
+              impl_->true_plants[static_cast<size_t>(s)], *controller_,
+              params[static_cast<size_t>(i)], draws[static_cast<size_t>(s)], impl_->reference,
+              pb.simulation, nullptr, std::isfinite(target) ? &monitor : nullptr));
+          if (o.results.back().reason == StopReason::kAbandoned) {
+            sum += monitor.last_bound();
+            pruned = true;
+          } else {
+            per.push_back(scenario_cost(pb.objective, o.results.back(), reference_of(s),
+                                        pb.simulation.duration));
+            sum += per.back();
+          }
+        }
+        o.cost = pruned ? sum / ns : aggregate_costs(pb.objective, per);
+      });
+    });
+    for (int i = 0; i < n; ++i) {
+      const Outcome& o = out[static_cast<size_t>(i)];
+      for (const RolloutResult& r : o.results) count(r);
+      const int skipped = ns - static_cast<int>(o.results.size());
+      stats_.rollouts_skipped += skipped;
+      stats_.simulated_seconds_saved += skipped * pb.simulation.duration;
+      (*costs)(i) = o.cost;
+      ++stats_.candidates;
+    }
+    return;
+  }
   std::vector<RolloutResult> results(static_cast<size_t>(n * ns));
   impl_->arena->execute([&] {
     tbb::parallel_for(0, n * ns, [&](int k) {
@@ -190,22 +274,13 @@ void Evaluator::evaluate(const Eigen::MatrixXd& X, std::uint64_t run, std::uint6
           draws[static_cast<size_t>(s)], impl_->reference, pb.simulation, nullptr);
     });
   });
-  costs->resize(n);
   std::vector<double> per(static_cast<size_t>(ns));
   for (int i = 0; i < n; ++i) {
     for (int s = 0; s < ns; ++s) {
       const RolloutResult& r = results[static_cast<size_t>(i * ns + s)];
-      const std::span<const double> ref =
-          reference_values_.empty()
-              ? std::span<const double>()
-              : std::span<const double>(reference_values_[static_cast<size_t>(s)]);
-      per[static_cast<size_t>(s)] = scenario_cost(pb.objective, r, ref, pb.simulation.duration);
-      ++stats_.rollouts;
-      stats_.simulated_seconds += r.stop_time;
-      if (!r.completed()) {
-        ++stats_.rollouts_stopped_early;
-        stats_.simulated_seconds_saved += std::max(0.0, pb.simulation.duration - r.stop_time);
-      }
+      per[static_cast<size_t>(s)] =
+          scenario_cost(pb.objective, r, reference_of(s), pb.simulation.duration);
+      count(r);
     }
     (*costs)(i) = aggregate_costs(pb.objective, per);
     ++stats_.candidates;

@@ -69,6 +69,10 @@ bool ObjectiveSpec::IsValid(std::string* why) const {
   return true;
 }
 
+double hinge_penalty(const HingePenalty& p, double v) {
+  return p.weight > 0.0 ? p.weight * std::max(0.0, v / p.threshold - 1.0) : 0.0;
+}
+
 double scenario_cost(const ObjectiveSpec& o, const RolloutResult& r,
                      std::span<const double> reference, double duration) {
   if (!r.completed()) {
@@ -82,11 +86,8 @@ double scenario_cost(const ObjectiveSpec& o, const RolloutResult& r,
     if (!reference.empty()) m /= std::max(std::abs(reference[i]), o.normalisation_floor);
     J += o.terms[i].weight * m;
   }
-  auto hinge = [](const HingePenalty& p, double v) {
-    return p.weight > 0.0 ? p.weight * std::max(0.0, v / p.threshold - 1.0) : 0.0;
-  };
-  J += hinge(o.chattering, r.metrics.chattering) +
-       hinge(o.saturation, r.metrics.saturation_fraction);
+  J += hinge_penalty(o.chattering, r.metrics.chattering) +
+       hinge_penalty(o.saturation, r.metrics.saturation_fraction);
   return std::isfinite(J) ? J : o.failure_penalty;
 }
 

@@ -206,6 +206,15 @@ void PsoOptimizer::tell(const Eigen::VectorXd& costs_in) {
   check_termination();
 }
 
+bool PsoOptimizer::prune_thresholds(Eigen::VectorXd* thresholds) const {
+  if (!options_.prune || !pending_) return false;
+  // tell() replaces pb_cost_[i] only when costs[i] < pb_cost_[i]; the global best and the
+  // progress record only ever take the least personal best; so a cost >= pb_cost_[i] has
+  // exactly the effect of any other cost >= pb_cost_[i].
+  *thresholds = pb_cost_.head(pending_count_);
+  return true;
+}
+
 void PsoOptimizer::check_termination() {
   check_population_termination(budget(), options_.target_cost, options_.max_iterations,
                                options_.stagnation_iterations, options_.stagnation_tolerance,

@@ -173,6 +173,8 @@ std::string to_string(StopReason r) {
       return "non_finite";
     case StopReason::kSaturation:
       return "saturation";
+    case StopReason::kAbandoned:
+      return "abandoned";
   }
   return "unknown";
 }
@@ -199,6 +201,10 @@ void rbf_fit_samples(const Trace& tr, int channel, Eigen::MatrixXd* inputs,
   }
 }
 
+int rollout_samples(const SimulationSettings& settings) {
+  return static_cast<int>(std::floor(settings.duration / settings.control_period + 1e-9)) + 1;
+}
+
 RolloutResult rollout(const plant::Model& nominal_plant, const controllers::Controller& controller,
                       const controllers::Params& params, const Scenario& scenario,
                       const ReferenceSpec& reference, const SimulationSettings& settings,
@@ -214,7 +220,7 @@ RolloutResult rollout(const plant::Model& nominal_plant, const controllers::Cont
 RolloutResult rollout_prepared(const plant::Model& model, const controllers::Controller& controller,
                                const controllers::Params& params, const Scenario& scenario,
                                const PreparedReference& ref, const SimulationSettings& settings,
-                               Trace* trace) {
+                               Trace* trace, RolloutMonitor* monitor) {
   std::string why;
   if (!settings.IsValid(&why)) throw std::invalid_argument("SimulationSettings." + why);
   if (!scenario.IsValid(&why)) throw std::invalid_argument("Scenario." + why);
@@ -240,7 +246,7 @@ RolloutResult rollout_prepared(const plant::Model& model, const controllers::Con
   const double T = settings.control_period;
   const int substeps = static_cast<int>(std::lround(T / settings.dt));
   const double dt = T / substeps;
-  const int K = static_cast<int>(std::floor(settings.duration / T + 1e-9));
+  const int K = rollout_samples(settings) - 1;
 
   auto state = controller.make_state(params);  // throws for invalid params
   // Without a caller trace, record into a per-thread buffer reused across rollouts (no
@@ -263,7 +269,6 @@ RolloutResult rollout_prepared(const plant::Model& model, const controllers::Con
                               &scenario.input_disturbance};
   const int arm_q0 = model.arm_q_offset(), arm_v0 = model.arm_v_offset();
   double arm_q[plant::kMaxArmLinks], arm_qd[plant::kMaxArmLinks], arm_qdd[plant::kMaxArmLinks];
-  Eigen::VectorXd q_arm = Eigen::VectorXd::Zero(n_arm);  // end-effector error (frames only)
 
   // Initial state.
   {
@@ -329,9 +334,10 @@ RolloutResult rollout_prepared(const plant::Model& model, const controllers::Con
           std::hypot(x.q(0) - in.base.p.x(), x.q(1) - in.base.p.y());
     }
     if (n_arm > 0) {
-      // ^0 p_n from the DH frames only (no link inertias): R_0' (o_n - o_0).
-      q_arm = x.q.segment(arm_q0, n_arm);
-      const Eigen::Vector3d p0 = plant::end_effector_pose_arm(model, q_arm).translation();
+      // ^0 p_n = R_0' (o_n - o_0) from the plant's kinematics at x.q, which the first
+      // integrator stage of the next plant step reuses (plant::Data caches them by q).
+      plant::arm_kinematics(model, data, x.q);
+      const Eigen::Vector3d p0 = data.R[0].transpose() * (data.o[n_arm] - data.o[0]);
       Eigen::Vector3d pt, vt, at;
       ref.arm.sample(t, &pt, &vt, &at);
       tr.ee_error[static_cast<size_t>(k)] = (p0 - pt).norm();
@@ -391,6 +397,12 @@ RolloutResult rollout_prepared(const plant::Model& model, const controllers::Con
       break;
     }
     if (k == K) break;
+    if (monitor != nullptr && (k + 1) % monitor->period() == 0 && monitor->abandon(tr)) {
+      result.reason = StopReason::kAbandoned;
+      result.message = "abandoned at t = " + std::to_string(t) +
+                       " s: its cost cannot beat the optimizer's threshold";
+      break;
+    }
 
     // Plant over one control period (zero-order hold).
     q_prev = x.q;

@@ -19,6 +19,10 @@ struct Data {
   std::array<Eigen::Vector3d, kMaxArmLinks + 1> o;
   std::array<Eigen::Vector3d, kMaxArmLinks> com;        ///< CoM of link i+1 in B.
   std::array<Eigen::Matrix3d, kMaxArmLinks> inertia_B;  ///< Inertia of link i+1 about CoM, B axes.
+  /// Arm joint angles the kinematics above were computed for (arm_kinematics() skips the work
+  /// when called again with the same angles, e.g. Mbar then inverse dynamics at one state).
+  std::array<double, kMaxArmLinks> kinematics_q{};
+  bool kinematics_valid = false;
 
   // --- Constant composite inertia of chassis + wheels (about its CoM, B axes; wheel spin
   // inertia excluded). Filled at construction.

@@ -47,8 +47,7 @@ void step(const Model& model, Data& data, Integrator method, double dt, State& s
   VecV& Q = data.tau_external;  // reused as the stage buffer of external forces
   if (method == Integrator::kSemiImplicitEuler) {
     external(state.t, state.q, state.eta, Q);
-    const VecV Qs = Q;
-    forward_dynamics(model, data, state.q, state.eta, tau, Qs);
+    forward_dynamics(model, data, state.q, state.eta, tau, Q);
     state.eta += dt * data.eta_dot;
     coordinate_rates(model, state.q, state.eta, data.kq[0]);
     state.q += dt * data.kq[0];
@@ -66,11 +65,10 @@ void step(const Model& model, Data& data, Integrator method, double dt, State& s
       data.v_tmp = state.eta + c[s] * data.kv[s - 1];
     }
     external(state.t + c[s], data.q_tmp, data.v_tmp, Q);
-    const VecV Qs = Q;
-    const VecV vs = data.v_tmp;
-    forward_dynamics(model, data, data.q_tmp, vs, tau, Qs);
+    // forward_dynamics() reads Q = data.tau_external and v_tmp in place (it writes neither).
+    forward_dynamics(model, data, data.q_tmp, data.v_tmp, tau, Q);
     data.kv[s] = data.eta_dot;
-    coordinate_rates(model, data.q_tmp, vs, data.kq[s]);
+    coordinate_rates(model, data.q_tmp, data.v_tmp, data.kq[s]);
   }
   state.q += (dt / 6.0) * (data.kq[0] + 2.0 * data.kq[1] + 2.0 * data.kq[2] + data.kq[3]);
   state.eta += (dt / 6.0) * (data.kv[0] + 2.0 * data.kv[1] + 2.0 * data.kv[2] + data.kv[3]);

@@ -71,9 +71,12 @@ struct ScenarioScore {
 struct EvaluationStats {
   std::int64_t candidates = 0;
   std::int64_t rollouts = 0;
-  std::int64_t rollouts_stopped_early = 0;
-  double simulated_seconds = 0.0;        ///< sum of simulated time over rollouts
-  double simulated_seconds_saved = 0.0;  ///< time not simulated thanks to early stopping
+  std::int64_t rollouts_stopped_early = 0;  ///< failed (diverged, saturated) or abandoned
+  std::int64_t rollouts_abandoned = 0;      ///< stopped by pruning (tuner/pruning.hpp)
+  std::int64_t rollouts_skipped = 0;        ///< never started: the candidate was already pruned
+  double simulated_seconds = 0.0;           ///< sum of simulated time over rollouts
+  /// Time not simulated thanks to early stopping: failed, abandoned and skipped rollouts.
+  double simulated_seconds_saved = 0.0;
 };
 
 class Evaluator {
@@ -100,8 +103,13 @@ class Evaluator {
 
   /// Costs (size n) of the candidates in the columns of X (d x n) on the tuning scenarios.
   /// `run` and `batch` key the scenario draws (common random numbers within a batch).
+  /// prune_above (size n, optional; Optimizer::prune_thresholds()): candidate i is evaluated
+  /// scenario after scenario and abandoned as soon as its cost is known to be >= prune_above(i)
+  /// (tuner/pruning.hpp); its reported cost is then that lower bound (>= the threshold), every
+  /// other cost is exactly the unpruned one. Null or all +inf: no pruning, and every
+  /// (candidate, scenario) pair runs in parallel.
   void evaluate(const Eigen::MatrixXd& X, std::uint64_t run, std::uint64_t batch,
-                Eigen::VectorXd* costs);
+                Eigen::VectorXd* costs, const Eigen::VectorXd* prune_above = nullptr);
 
   /// Scores one parameter set on the given scenarios (tuning or validation) with the draws of
   /// (run, batch); returns per-scenario details and the aggregate in *aggregate.

@@ -56,6 +56,9 @@ struct ObjectiveSpec {
   bool IsValid(std::string* why) const;
 };
 
+/// weight * max(0, value / threshold - 1), or 0 when the penalty is inactive (weight 0).
+double hinge_penalty(const HingePenalty& penalty, double value);
+
 /// Value of a metric by name; throws std::invalid_argument listing the names if unknown.
 double metric_value(const Metrics& metrics, const std::string& name);
 /// The metric names an objective may use.

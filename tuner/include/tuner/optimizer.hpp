@@ -416,6 +416,13 @@ class Optimizer {
     progress_.stop_requested = true;
     progress_.finish(Summary::Termination::kUserStop, "request_stop() called");
   }
+  /// Pruning thresholds of the pending batch (size n, the order of ask()): a promise that any
+  /// reported cost >= thresholds(i) for candidate i leaves this optimizer in exactly the state
+  /// (and summary) the true cost would, so an evaluator may stop evaluating candidate i once
+  /// it knows its cost is at least that (tuner/pruning.hpp). Returns false when the optimizer
+  /// makes no such promise (the default: it needs every true cost). Precondition: a pending
+  /// ask().
+  virtual bool prune_thresholds(Eigen::VectorXd* /*thresholds*/) const { return false; }
   /// Snapshot of the run so far (valid at any time; never throws for a failed run).
   virtual Summary summary() const { return progress_summary(done()); }
   /// Complete run state as a plain value (see the header comment on exactness).

@@ -76,6 +76,10 @@ struct PsoOptions {
   std::vector<Eigen::VectorXd> initial_points;
   std::uint64_t seed = 0;
   std::uint64_t run_index = 0;  ///< independent repetitions with the same seed
+  /// Offer the particles' personal bests as pruning thresholds (prune_thresholds()): a
+  /// candidate is only compared with its own personal best, so the run is identical either
+  /// way; pruning just skips work that cannot change it.
+  bool prune = true;
 
   bool IsValid(std::string* why) const;
 };
@@ -99,6 +103,8 @@ class PsoOptimizer final : public Optimizer {
   std::string name() const override { return "PSO"; }
   void ask(Eigen::MatrixXd* candidates) override;
   void tell(const Eigen::VectorXd& costs) override;
+  /// The personal best cost of each pending candidate's particle (+inf before its first cost).
+  bool prune_thresholds(Eigen::VectorXd* thresholds) const override;
   Summary summary() const override;
   nlohmann::json save_state() const override;
   void restore_state(const nlohmann::json& state) override;

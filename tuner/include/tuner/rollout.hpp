@@ -109,7 +109,8 @@ enum class StopReason {
   kCompleted,         ///< ran for the whole duration
   kStateOutOfBounds,  ///< base error, joint error or velocity beyond the bounds
   kNonFinite,         ///< NaN/inf in the state or the command
-  kSaturation         ///< a channel saturated longer than max_saturation_time
+  kSaturation,        ///< a channel saturated longer than max_saturation_time
+  kAbandoned          ///< stopped by a RolloutMonitor (its cost cannot beat a threshold)
 };
 std::string to_string(StopReason reason);
 
@@ -205,12 +206,33 @@ RolloutResult rollout(const plant::Model& nominal_plant, const controllers::Cont
                       const ReferenceSpec& reference, const SimulationSettings& settings,
                       Trace* trace);
 
+/// Samples a completed rollout records: K + 1 with K = floor(duration / control_period).
+int rollout_samples(const SimulationSettings& settings);
+
+/// Watches a rollout while it runs and may abandon it (used for pruning: tuner/pruning.hpp).
+/// abandon() is called after every `period` recorded samples (never after the last one) with
+/// the trace so far (samples 0 .. trace.samples-1; along_track/lateral are not yet filled);
+/// returning true stops the rollout with StopReason::kAbandoned. A monitor only reads the
+/// trace, so a rollout it does not abandon is bit-identical to one without a monitor.
+/// Not thread safe: one monitor per rollout.
+class RolloutMonitor {
+ public:
+  explicit RolloutMonitor(int period) : period_(period < 1 ? 1 : period) {}
+  virtual ~RolloutMonitor() = default;
+  int period() const { return period_; }
+  virtual bool abandon(const Trace& trace) = 0;
+
+ private:
+  int period_;
+};
+
 /// Same with the true plant and the reference already built (what an evaluator calls in its
 /// hot loop: no IK and no model construction per rollout).
 RolloutResult rollout_prepared(const plant::Model& true_plant,
                                const controllers::Controller& controller,
                                const controllers::Params& params, const Scenario& scenario,
                                const PreparedReference& reference,
-                               const SimulationSettings& settings, Trace* trace);
+                               const SimulationSettings& settings, Trace* trace,
+                               RolloutMonitor* monitor = nullptr);
 
 }  // namespace tuner

@@ -1,0 +1,149 @@
+// Pruning (tuner/pruning.hpp): the prefix bounds really bound the final metrics and costs, the
+// evaluator reports exact costs for every candidate it does not prune, and a pruned PSO run is
+// bit-identical to an unpruned one while doing less work.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "tuner/campaign.hpp"
+#include "tuner/evaluator.hpp"
+#include "tuner/pruning.hpp"
+
+namespace tuner {
+namespace {
+
+TuningProblem problem_with_disturbances() {
+  TuningProblem p;
+  p.controller_type = "fosmc";
+  p.tuned = {"lambda_arm", "k_arm", "lambda_wheel", "k_wheel"};
+  p.simulation.duration = 0.6;
+  Scenario nominal, payload, wind;
+  nominal.name = "nominal";
+  payload.name = "payload";
+  payload.payload_mass = 0.3;
+  wind.name = "wind";
+  wind.env.has_wind = true;
+  wind.env.wind.mean_speed = 5.0;  // seed section 4.2, lateral (default direction)
+  p.scenarios = {nominal, payload, wind};
+  p.objective.chattering = {50.0, 0.5};  // an active hinge: its bound is exercised too
+  p.job_seed = 3;
+  return p;
+}
+
+// Every bounded field of metric_lower_bounds() on every prefix is <= the final metric, and on
+// the whole trace equals it (up to rounding).
+TEST(Pruning, PrefixBoundsNeverExceedTheFinalMetrics) {
+  const TuningProblem p = problem_with_disturbances();
+  Evaluator ev(p, 1);
+  const plant::Model nominal(p.plant);
+  const std::vector<Eigen::VectorXd> xs = {ev.initial_point(), ev.bounds().lower, ev.bounds().upper,
+                                           0.5 * (ev.bounds().lower + ev.bounds().upper)};
+  int checked = 0;
+  for (const Eigen::VectorXd& x : xs) {
+    for (const Scenario& s : p.scenarios) {
+      Trace tr;
+      const RolloutResult r =
+          rollout(nominal, ev.controller(), ev.params_for(x), s, p.reference, p.simulation, &tr);
+      if (!r.completed()) continue;
+      const int total = rollout_samples(p.simulation);
+      ASSERT_EQ(tr.samples, total);
+      const double T = (total - 1) * p.simulation.control_period;
+      const plant::Model truth = scenario_plant(nominal, s);
+      const auto final_map = r.metrics.to_map();
+      for (int k = 2; k <= total; k += 37) {
+        Trace prefix = tr;
+        prefix.samples = k;
+        const auto lb = metric_lower_bounds(prefix, total, T, truth).to_map();
+        for (size_t i = 0; i < lb.size(); ++i) {
+          // An undefined final metric makes the cost the failure penalty, which the cost
+          // bound covers; there is nothing to compare for the metric itself.
+          if (lb[i].first == "duration" || std::isnan(final_map[i].second)) continue;
+          EXPECT_LE(lb[i].second, final_map[i].second * (1 + 1e-12) + 1e-300)
+              << lb[i].first << " at k = " << k;
+          ++checked;
+        }
+        const double lbc = scenario_cost_lower_bound(
+            p.objective, metric_lower_bounds(prefix, total, T, truth), {});
+        EXPECT_LE(lbc, scenario_cost(p.objective, r, {}, p.simulation.duration) * (1 + 1e-12));
+      }
+      const Metrics whole = metric_lower_bounds(tr, total, T, truth);
+      EXPECT_NEAR(whole.joint_rmse, r.metrics.joint_rmse, 1e-13 * r.metrics.joint_rmse);
+      EXPECT_NEAR(whole.lateral_rmse, r.metrics.lateral_rmse, 1e-13 * r.metrics.lateral_rmse);
+      EXPECT_NEAR(whole.wheel_rmse, r.metrics.wheel_rmse, 1e-13 * r.metrics.wheel_rmse);
+      EXPECT_NEAR(whole.ee_ise, r.metrics.ee_ise, 1e-13 * r.metrics.ee_ise);
+      EXPECT_NEAR(whole.chattering, r.metrics.chattering, 1e-13 * r.metrics.chattering);
+      EXPECT_NEAR(whole.saturation_fraction, r.metrics.saturation_fraction, 1e-13);
+    }
+  }
+  EXPECT_GT(checked, 1000);
+}
+
+// Candidates whose cost is below their threshold get exactly the unpruned cost; pruned ones
+// report a value between the threshold and their true cost.
+TEST(Pruning, EvaluatorReportsExactCostsBelowTheThresholdAndBoundsAbove) {
+  const TuningProblem p = problem_with_disturbances();
+  Evaluator ev(p, 2);
+  const int n = 8;
+  Eigen::MatrixXd X(ev.bounds().dimension(), n);
+  // Around the default gains (mostly completed rollouts, a spread of costs).
+  const Eigen::VectorXd range = ev.bounds().upper - ev.bounds().lower;
+  for (int i = 0; i < n; ++i)
+    X.col(i) = (ev.initial_point() + range * (0.06 * i - 0.2))
+                   .cwiseMax(ev.bounds().lower)
+                   .cwiseMin(ev.bounds().upper);
+  Eigen::VectorXd exact, pruned;
+  ev.evaluate(X, 0, 5, &exact);
+  // Thresholds around the median cost: about half the candidates must be pruned.
+  Eigen::VectorXd sorted = exact;
+  std::sort(sorted.data(), sorted.data() + n);
+  const Eigen::VectorXd thr = Eigen::VectorXd::Constant(n, sorted(n / 2));
+  const EvaluationStats before = ev.stats();
+  ev.evaluate(X, 0, 5, &pruned, &thr);
+  int n_pruned = 0;
+  for (int i = 0; i < n; ++i) {
+    if (exact(i) < thr(i)) {
+      EXPECT_EQ(pruned(i), exact(i)) << "candidate " << i;
+    } else {
+      EXPECT_GE(pruned(i), thr(i)) << "candidate " << i;
+      EXPECT_LE(pruned(i), exact(i) * (1 + 1e-12)) << "candidate " << i;
+      ++n_pruned;
+    }
+  }
+  EXPECT_GE(n_pruned, n / 2 - 1);
+  const EvaluationStats& after = ev.stats();
+  EXPECT_GT(after.rollouts_abandoned + after.rollouts_skipped - before.rollouts_abandoned -
+                before.rollouts_skipped,
+            0);
+  // +inf thresholds change nothing.
+  const Eigen::VectorXd inf = Eigen::VectorXd::Constant(n, INFINITY);
+  Eigen::VectorXd again;
+  ev.evaluate(X, 0, 5, &again, &inf);
+  for (int i = 0; i < n; ++i) EXPECT_EQ(again(i), exact(i));
+}
+
+// A PSO run with pruning equals the unpruned run exactly (best point, cost, history), and
+// pruning saved rollouts.
+TEST(Pruning, PrunedPsoRunIsBitIdenticalToTheUnprunedRun) {
+  const TuningProblem p = problem_with_disturbances();
+  OptimizerSpec with, without;
+  with.type = without.type = "pso";
+  with.options = {{"population", 8}, {"prune", true}};
+  without.options = {{"population", 8}, {"prune", false}};
+  Evaluator e1(p, 2), e2(p, 1);
+  const RunResult a = run_tuning(e1, with, 1, 1, 64);
+  const RunResult b = run_tuning(e2, without, 1, 1, 64);
+  ASSERT_EQ(a.best_x.size(), b.best_x.size());
+  for (Eigen::Index j = 0; j < a.best_x.size(); ++j) EXPECT_EQ(a.best_x(j), b.best_x(j));
+  EXPECT_EQ(a.summary.best_cost, b.summary.best_cost);
+  ASSERT_EQ(a.summary.history.size(), b.summary.history.size());
+  for (size_t k = 0; k < a.summary.history.size(); ++k)
+    EXPECT_EQ(a.summary.history[k].second, b.summary.history[k].second);
+  EXPECT_EQ(a.tuning_cost, b.tuning_cost);
+  EXPECT_EQ(b.stats.rollouts_abandoned + b.stats.rollouts_skipped, 0);
+  EXPECT_GT(a.stats.rollouts_abandoned + a.stats.rollouts_skipped, 0);
+  EXPECT_GT(a.stats.simulated_seconds_saved, b.stats.simulated_seconds_saved);
+}
+
+}  // namespace
+}  // namespace tuner

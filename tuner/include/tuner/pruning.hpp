@@ -1,0 +1,62 @@
+// Pruning: stop evaluating a candidate as soon as its cost provably cannot beat a threshold.
+//
+// PSO only compares a candidate's cost with its particle's personal best p_i (a cost c_i
+// replaces p_i when c_i < p_i, and the global best is the least p_i), so any reported cost
+// c >= p_i leaves the swarm exactly as the true cost would (Optimizer::prune_thresholds()).
+// The evaluator therefore runs a candidate's scenarios one after the other and, every
+// `period` control samples, bounds the final aggregate from below with what it has seen so
+// far; once the bound reaches the threshold it abandons the candidate and reports the bound.
+//
+// Why the bounds hold: every scenario-cost term is a non-negative weight times a metric that
+// can only grow as samples are added (sums of squares over the fixed final sample count,
+// integrals of non-negative integrands, maxima, total variation and saturated time over the
+// fixed final duration), or is not bounded at all (step-response figures, post-transient
+// peaks, steady-state bands: bound 0). A rollout may still fail later, which costs at least
+// the failure penalty P, so a scenario's bound is min(P, sum_i w_i lb_i / r_i + hinges(lb)).
+// Worst-case and CVaR aggregates are >= the mean, so the mean of the scenario bounds bounds
+// all three aggregations. The result is a pure function of the candidate's own rollouts:
+// bit-identical for any thread count, and the tuned result equals an unpruned run (tested).
+//
+// Thread safety: pure functions; a CostBoundMonitor belongs to one rollout.
+#pragma once
+
+#include <span>
+
+#include "plant/model.hpp"
+#include "tuner/objective.hpp"
+#include "tuner/rollout.hpp"
+
+namespace tuner {
+
+/// Lower bounds of the Metrics a rollout whose first `prefix.samples` samples are in `prefix`
+/// would have if it completed with `total_samples` samples over `total_duration` seconds
+/// (rollout_samples(), (total_samples - 1) * control_period). Fields without a bound are 0.
+/// With the whole trace (prefix.samples == total_samples, along_track/lateral not needed) the
+/// bounded fields equal compute_metrics() up to rounding.
+Metrics metric_lower_bounds(const Trace& prefix, int total_samples, double total_duration,
+                            const plant::Model& model);
+
+/// Lower bound of scenario_cost() for any continuation (see the file comment).
+double scenario_cost_lower_bound(const ObjectiveSpec& objective, const Metrics& lower,
+                                 std::span<const double> reference);
+
+/// Monitor that abandons a rollout once scenario_cost_lower_bound() >= `needed`; the last bound
+/// it computed is kept in last_bound().
+class CostBoundMonitor final : public RolloutMonitor {
+ public:
+  CostBoundMonitor(int period, const ObjectiveSpec& objective, std::span<const double> reference,
+                   const plant::Model& model, const SimulationSettings& settings, double needed);
+  bool abandon(const Trace& trace) override;
+  double last_bound() const { return last_bound_; }
+
+ private:
+  const ObjectiveSpec& objective_;
+  std::span<const double> reference_;
+  const plant::Model& model_;
+  int total_samples_;
+  double total_duration_;
+  double needed_;
+  double last_bound_ = 0.0;
+};
+
+}  // namespace tuner
