@@ -6,6 +6,7 @@
 #include <memory>
 #include <set>
 
+#include "controllers/gain_file.hpp"
 #include "plant/model_json.hpp"
 
 namespace jobs {
@@ -329,70 +330,7 @@ int SimulationSpec::substeps() const {
 }
 
 controllers::ControllerSettings controller_settings(const json& s, double control_period) {
-  using namespace controllers;
-  ControllerSettings out;
-  out.control_period = control_period;
-  const json& rbf = sub(s, "rbf");
-  if (has(s, "rbf") && s["rbf"].is_boolean()) {
-    out.rbf.enabled = s["rbf"].get<bool>();
-  } else if (rbf.is_object() && has(s, "rbf")) {
-    RbfOptions& r = out.rbf;
-    r.enabled = boolean(rbf, "enabled", true);
-    r.input = str(rbf, "input", "sliding_variable") == "error_and_rate"
-                  ? RbfInput::kErrorAndRate
-                  : RbfInput::kSlidingVariable;
-    r.hidden = integer(rbf, "hidden", r.hidden);
-    r.learning_rate = num(rbf, "learning_rate", r.learning_rate);
-    r.leakage = num(rbf, "leakage", r.leakage);
-    r.weight_norm_bound = num(rbf, "weight_norm_bound", r.weight_norm_bound);
-    r.input_scale = num(rbf, "input_scale", r.input_scale);
-    r.output_scale = num(rbf, "output_scale", r.output_scale);
-    r.centre_span = num(rbf, "centre_span", r.centre_span);
-    r.width = num(rbf, "width", r.width);
-    r.scales_switching_gain = boolean(rbf, "scales_switching_gain", r.scales_switching_gain);
-  }
-  if (has(s, "surface")) {
-    out.surface = str(s, "surface", "integral") == "seed" ? SlidingSurface::kSeed
-                                                          : SlidingSurface::kFractionalIntegral;
-  }
-  if (has(s, "switching")) out.switching = switching_function_from_string(str(s, "switching", ""));
-  const json& f = sub(s, "fractional");
-  FractionalSettings& fs = out.fractional;
-  if (has(f, "method")) {
-    fs.method = str(f, "method", "") == "oustaloup" ? FractionalSettings::Oustaloup
-                                                    : FractionalSettings::GrunwaldLetnikov;
-  }
-  fs.memory_length = integer(f, "memory_length", fs.memory_length);
-  fs.omega_low = num(f, "omega_low", fs.omega_low);
-  fs.omega_high = num(f, "omega_high", fs.omega_high);
-  fs.oustaloup_order = integer(f, "order", fs.oustaloup_order);
-  fs.h = control_period;
-  out.friction_compensation = boolean(s, "friction_compensation", out.friction_compensation);
-  if (has(s, "wheel_acceleration")) {
-    out.wheel_acceleration = str(s, "wheel_acceleration", "") == "finite_difference"
-                                 ? WheelAccelerationReference::kFiniteDifference
-                                 : WheelAccelerationReference::kFeedforward;
-  }
-  if (has(s, "feedforward")) {
-    const std::string ff = str(s, "feedforward", "gravity");
-    out.pid_feedforward = ff == "none"      ? Feedforward::kNone
-                          : ff == "nominal" ? Feedforward::kNominal
-                                            : Feedforward::kGravity;
-  }
-  auto rules = [&](const char* key, std::vector<int>* table) {
-    const json& t = sub(s, key);
-    if (t.is_array()) {
-      for (const auto& x : t) table->push_back(x.is_number_integer() ? x.get<int>() : 0);
-    }
-  };
-  rules("fuzzy_kp_rules", &out.fuzzy_kp_rules);
-  rules("fuzzy_ki_rules", &out.fuzzy_ki_rules);
-  rules("fuzzy_kd_rules", &out.fuzzy_kd_rules);
-  const json& torque = sub(s, "torque");
-  if (torque.is_array()) {
-    for (const auto& x : torque) out.constant_torque.push_back(x.is_number() ? x.get<double>() : 0);
-  }
-  return out;
+  return controllers::parse_controller_settings(s, control_period);
 }
 
 std::vector<controllers::ParamInfo> parameter_infos(const std::string& type,

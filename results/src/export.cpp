@@ -36,34 +36,8 @@ std::string string_at(const json& j, const std::string& key, const std::string& 
   return v.get<std::string>();
 }
 
-std::vector<double> numbers(const json& a, const std::string& pointer) {
-  if (!a.is_array()) bad(pointer, "must be an array of numbers");
-  std::vector<double> v;
-  for (size_t i = 0; i < a.size(); ++i) {
-    if (!a[i].is_number()) bad(pointer + "/" + std::to_string(i), "must be a number");
-    v.push_back(a[i].get<double>());
-  }
-  return v;
-}
-
 RbfChannel rbf_channel(const json& j, const std::string& name, const std::string& pointer) {
-  RbfChannel c;
-  c.channel = name;
-  const json& centres = at(j, "centres", pointer);
-  if (!centres.is_array()) bad(pointer + "/centres", "must be an array of rows");
-  for (size_t i = 0; i < centres.size(); ++i)
-    c.centres.push_back(numbers(centres[i], pointer + "/centres/" + std::to_string(i)));
-  c.widths = numbers(at(j, "widths", pointer), pointer + "/widths");
-  c.weights = numbers(at(j, "weights", pointer), pointer + "/weights");
-  for (size_t i = 0; i < c.centres.size(); ++i)
-    if (c.centres[i].size() != c.widths.size())
-      bad(pointer + "/centres/" + std::to_string(i), "expected " + std::to_string(c.widths.size()) +
-                                                         " entries (hidden), got " +
-                                                         std::to_string(c.centres[i].size()));
-  if (c.weights.size() != c.widths.size())
-    bad(pointer + "/weights", "expected " + std::to_string(c.widths.size()) +
-                                  " entries (hidden), got " + std::to_string(c.weights.size()));
-  return c;
+  return controllers::parse_gain_rbf_channel(j, name, pointer);
 }
 
 json rbf_channel_json(const RbfChannel& c) {
@@ -209,6 +183,11 @@ GainSet gain_set_from_record(const json& record, const std::string& optimizer,
     g.fractional["h"] = g.control_period;
   }
 
+  if (controller.contains("settings") && !controller["settings"].is_null()) {
+    g.settings = controller["settings"];
+    if (!g.settings.is_object()) bad("/controller/settings", "must be an object");
+  }
+
   const json prov = record.value("provenance", json::object());
   g.provenance = {{"tool_version", prov.value("tool_version", std::string())},
                   {"job_hash", prov.value("job_hash", std::string())},
@@ -239,38 +218,12 @@ json gain_json(const GainSet& g) {
           {"parameters", params},
           {"rbf", rbf},
           {"fractional", g.fractional},
+          {"settings", g.settings},
           {"provenance", g.provenance}};
 }
 
 GainSet parse_gain_json(const json& f) {
-  if (!f.is_object()) bad("", "a gain file must be a JSON object");
-  const json& version = at(f, "schema_version", "");
-  if (!version.is_number_integer() || version.get<int>() != kGainFileSchemaVersion)
-    bad("/schema_version",
-        "expected " + std::to_string(kGainFileSchemaVersion) + ", got " + version.dump());
-  GainSet g;
-  g.controller_type = string_at(f, "controller_type", "");
-  g.control_period = number_at(f, "control_period", "");
-  const json& params = at(f, "parameters", "");
-  if (!params.is_array()) bad("/parameters", "must be an array");
-  for (size_t i = 0; i < params.size(); ++i) {
-    const std::string p = "/parameters/" + std::to_string(i);
-    ParamEntry e;
-    e.name = string_at(params[i], "name", p);
-    e.value = number_at(params[i], "value", p);
-    e.unit = params[i].value("unit", std::string());
-    e.description = params[i].value("description", std::string());
-    e.tuned = params[i].value("tuned", false);
-    g.parameters.push_back(e);
-  }
-  const json rbf = f.value("rbf", json::array());
-  for (size_t c = 0; c < rbf.size(); ++c) {
-    const std::string p = "/rbf/" + std::to_string(c);
-    g.rbf.push_back(rbf_channel(rbf[c], string_at(rbf[c], "channel", p), p));
-  }
-  g.fractional = f.value("fractional", json());
-  g.provenance = f.value("provenance", json::object());
-  return g;
+  return controllers::parse_gain_file(f);
 }
 
 std::string ros2_yaml(const GainSet& g, const std::string& node_name) {

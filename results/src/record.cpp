@@ -4,6 +4,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "controllers/gain_file.hpp"
 #include "results/files.hpp"
 #include "results/number_format.hpp"
 
@@ -21,10 +22,6 @@ void read_field(const json& j, const char* key, T* out) {
     throw std::invalid_argument(std::string("provenance.") + key + ": wrong type (" +
                                 j.at(key).type_name() + ")");
   }
-}
-
-std::string method_name(controllers::FractionalSettings::Method m) {
-  return m == controllers::FractionalSettings::Oustaloup ? "oustaloup" : "grunwald_letnikov";
 }
 
 }  // namespace
@@ -53,16 +50,7 @@ Provenance Provenance::from_json(const json& j) {
 }
 
 std::vector<std::string> channel_names(const controllers::Controller& controller) {
-  std::vector<std::string> names;
-  const bool mobile = !controller.nominal_model().fixed_base();
-  const int n = controller.num_channels();
-  for (int c = 0; c < n; ++c) {
-    if (mobile && c < 2)
-      names.push_back(c == 0 ? "wheel_r" : "wheel_l");
-    else
-      names.push_back("joint_" + std::to_string(mobile ? c - 1 : c + 1));
-  }
-  return names;
+  return controllers::channel_names(controller.nominal_model());
 }
 
 json param_info_json(const controllers::ParamInfo& p) {
@@ -97,17 +85,7 @@ json controller_json(const controllers::Controller& controller, const json& job_
   const auto& s = controller.settings();
   json params = json::array();
   for (const auto& p : controller.parameters()) params.push_back(param_info_json(p));
-  const auto& f = s.fractional;
-  const json fractional = {{"method", method_name(f.method)},
-                           {"alpha", f.alpha},
-                           {"h", s.control_period},
-                           {"memory_length", f.memory_length},
-                           {"max_samples", f.max_samples},
-                           {"caputo", f.caputo},
-                           {"omega_low", f.omega_low},
-                           {"omega_high", f.omega_high},
-                           {"oustaloup_order", f.oustaloup_order},
-                           {"prewarp_frequency", f.prewarp_frequency}};
+  const json fractional = controllers::fractional_settings_json(s.fractional);
   const auto& r = s.rbf;
   const json rbf = {{"enabled", r.enabled},
                     {"input", r.input == controllers::RbfInput::kErrorAndRate ? "error_and_rate"

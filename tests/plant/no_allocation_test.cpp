@@ -1,30 +1,11 @@
 // The simulation step must not allocate (DESIGN: no rollout allocates in its inner loop).
-// This executable replaces the global operator new with a counting one.
+// This executable replaces the global operator new with a counting one (tests/support).
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
-
+#include "../support/counting_new.hpp"
 #include "plant/disturbance.hpp"
 #include "plant/integrator.hpp"
 #include "plant/model.hpp"
-
-namespace {
-std::atomic<long> g_allocations{0};
-}
-
-void* operator new(std::size_t n) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
 
 namespace plant {
 namespace {
@@ -48,7 +29,7 @@ TEST(NoAllocation, Rk4AndEulerStepsWithEnvironmentDoNotAllocate) {
   common::Rng rng(1);
   VecQ qm = s.q;
   VecV vm = s.eta;
-  const long before = g_allocations.load();
+  const long before = test_support::allocation_count();
   for (int k = 0; k < 1000; ++k) {
     step(m, data, Integrator::kRk4, 1e-3, s, tau, ext);
     step(m, data, Integrator::kSemiImplicitEuler, 1e-3, s, tau, ext);
@@ -56,7 +37,7 @@ TEST(NoAllocation, Rk4AndEulerStepsWithEnvironmentDoNotAllocate) {
     vm = s.eta;
     add_sensor_noise(m, noise, rng, qm, vm);
   }
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(test_support::allocation_count() - before, 0);
   EXPECT_TRUE(s.q.allFinite());
 }
 

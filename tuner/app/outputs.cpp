@@ -7,10 +7,12 @@
 #include <stdexcept>
 
 #include "cli_common.hpp"
+#include "controllers/runtime.hpp"
 #include "results/export.hpp"
 #include "results/files.hpp"
 #include "results/record.hpp"
 #include "results/report.hpp"
+#include "tuner/campaign.hpp"
 #include "tuner/rollout.hpp"
 
 namespace tuner_cli {
@@ -46,22 +48,6 @@ std::string history_csv(const json& runs) {
       csv << r["optimizer"].get<std::string>() << ',' << r["seed"].get<std::uint64_t>() << ','
           << h["evaluations"] << ',' << results::record_number(h["best_cost"]) << '\n';
   return csv.str();
-}
-
-controllers::Params params_from_gains(const results::GainSet& g) {
-  controllers::Params p;
-  for (const auto& e : g.parameters) p.values.push_back(e.value);
-  for (const auto& ch : g.rbf) {
-    controllers::RbfParams rp;
-    rp.centres.resize(ch.inputs(), ch.hidden());
-    for (int i = 0; i < ch.inputs(); ++i)
-      for (int j = 0; j < ch.hidden(); ++j)
-        rp.centres(i, j) = ch.centres[static_cast<size_t>(i)][static_cast<size_t>(j)];
-    rp.widths = Eigen::Map<const Eigen::VectorXd>(ch.widths.data(), ch.hidden());
-    rp.initial_weights = Eigen::Map<const Eigen::VectorXd>(ch.weights.data(), ch.hidden());
-    p.rbf.push_back(rp);
-  }
-  return p;
 }
 
 }  // namespace
@@ -119,7 +105,8 @@ json write_outputs(const OutputContext& ctx) {
   if (ctx.job.outputs.report) {
     // Traces of the best gains on every scenario, with the draws of the final scoring.
     const plant::Model nominal(ctx.problem.plant);
-    const controllers::Params params = params_from_gains(gains);
+    const controllers::Params params =
+        controllers::params_from_gain_file(gains, ctx.evaluator.controller());
     std::vector<tuner::Trace> traces;
     std::vector<std::pair<std::string, bool>> names;
     const std::uint64_t seed = best["seed"].get<std::uint64_t>();
@@ -127,7 +114,7 @@ json write_outputs(const OutputContext& ctx) {
       const auto& list = held ? ctx.problem.validation : ctx.problem.scenarios;
       for (size_t s = 0; s < list.size(); ++s) {
         const tuner::Scenario d = tuner::scenario_with_draws(list[s], ctx.problem.job_seed, seed,
-                                                             ~std::uint64_t{0} - 2, s);
+                                                             tuner::kFinalScoreBatch, s);
         traces.emplace_back();
         tuner::rollout(nominal, ctx.evaluator.controller(), params, d, ctx.problem.reference,
                        ctx.problem.simulation, &traces.back());

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "cli_common.hpp"
+#include "controllers/runtime.hpp"
 #include "job_problem.hpp"
 #include "jobs/job_spec.hpp"
 #include "tuner/rollout.hpp"
@@ -22,26 +23,22 @@ int run_simulate_closed_loop(const SimulateOptions& o, const json& given) {
   controllers::Params params = controller->default_params();
   params.values = pb.base_params.values;
   if (!o.gains_path.empty()) {
+    // The one gain-file parser (controllers/gain_file.hpp); the job's controller runs with the
+    // file's parameters (matched by name) and RBF initial weights.
     const json g = read_json_file(o.gains_path);
-    std::vector<InputIssue> issues;
-    if (g.value("controller", std::string()) != pb.controller_type)
-      issues.push_back(
-          {"/controller", "the gains are for \"" + g.value("controller", std::string("?")) +
-                              "\", the job's controller is \"" + pb.controller_type + "\""});
-    if (!g.contains("parameters") || !g["parameters"].is_array()) {
-      issues.push_back({"/parameters", "must be an array of {name, value}"});
-    } else {
-      for (size_t i = 0; i < g["parameters"].size(); ++i) {
-        const json& p = g["parameters"][i];
-        const int idx = controller->parameter_index(p.value("name", std::string()));
-        if (idx < 0 || !p.contains("value") || !p["value"].is_number())
-          issues.push_back(
-              {"/parameters/" + std::to_string(i), "unknown parameter or missing value"});
-        else
-          params.values[static_cast<size_t>(idx)] = p["value"].get<double>();
-      }
+    try {
+      const controllers::GainFile file = controllers::parse_gain_file(g);
+      if (file.controller_type != pb.controller_type)
+        throw std::invalid_argument("/controller_type: the gains are for \"" +
+                                    file.controller_type + "\", the job's controller is \"" +
+                                    pb.controller_type + "\"");
+      params = controllers::params_from_gain_file(file, *controller);
+    } catch (const std::invalid_argument& e) {
+      const std::string what = e.what();
+      const size_t colon = what.find(": ");
+      if (colon == std::string::npos) throw InputError(o.gains_path, {{"", what}});
+      throw InputError(o.gains_path, {{what.substr(0, colon), what.substr(colon + 2)}});
     }
-    if (!issues.empty()) throw InputError(o.gains_path, issues);
   }
   const tuner::Scenario* sc = &pb.scenarios.front();
   if (!o.scenario.empty()) {

@@ -250,7 +250,7 @@ RunResult run_tuning(Evaluator& ev, const OptimizerSpec& spec, std::uint64_t see
     if (pb.rbf_fit == RbfFitMode::kFinal || pb.rbf_fit == RbfFitMode::kEveryEvaluation)
       res.best_params = ev.fit_rbf(res.best_params, &res.rbf_fit);
     // Final scores use the draws of a batch index no optimizer batch uses.
-    const std::uint64_t final_batch = ~std::uint64_t{0} - 2;
+    const std::uint64_t final_batch = kFinalScoreBatch;
     res.tuning = ev.score(res.best_params, pb.scenarios, run_index, final_batch, &res.tuning_cost);
     res.validation_cost = std::numeric_limits<double>::quiet_NaN();
     if (!pb.validation.empty())

@@ -182,7 +182,9 @@ nlohmann::json resolved_json(const JobSpec& spec);
 std::string job_hash(const JobSpec& spec);
 
 /// The controller's structure settings from a settings object of the job format
-/// (schema definition "settings"); control_period in s. Assumes `settings` validated.
+/// (schema definition "settings"); control_period in s: controllers::parse_controller_settings
+/// (the parser gain files use too). Throws std::invalid_argument naming the field for input that
+/// the schema would reject.
 controllers::ControllerSettings controller_settings(const nlohmann::json& settings,
                                                     double control_period);
 

@@ -12,45 +12,18 @@
 #include <string>
 #include <vector>
 
+#include "controllers/gain_file.hpp"
+
 namespace results {
 
-/// Version of the JSON gain file ("schema_version").
-inline constexpr int kGainFileSchemaVersion = 1;
-
-/// One controller parameter with its tuned (or fixed) value.
-struct ParamEntry {
-  std::string name;  ///< snake_case, as in controllers::ParamInfo
-  double value = 0.0;
-  std::string unit;  ///< e.g. "1/s^(2-alpha)", "-"
-  std::string description;
-  bool tuned = false;  ///< searched by the optimizer (else kept at its job value)
-};
-
-/// RBF network constants of one channel (controllers::RbfParams).
-struct RbfChannel {
-  std::string channel;  ///< "wheel_r", "wheel_l", "joint_1", ...
-  /// inputs x hidden: centres[i][j] = input i of centre j.
-  std::vector<std::vector<double>> centres;
-  std::vector<double> widths;   ///< hidden, > 0
-  std::vector<double> weights;  ///< hidden, initial output weights
-  int inputs() const { return static_cast<int>(centres.size()); }
-  int hidden() const { return static_cast<int>(widths.size()); }
-};
-
-/// Everything a gain file holds. Plain value; build it with gain_set_from_record() or by hand.
-struct GainSet {
-  std::string controller_type;         ///< e.g. "fosmc"
-  double control_period = 0.0;         ///< s
-  std::vector<ParamEntry> parameters;  ///< every parameter, in the controller's order
-  std::vector<RbfChannel> rbf;         ///< one per channel, or empty (controller without network)
-  /// Fractional operator at the control period: {method, alpha, h, memory_length,
-  /// max_samples, caputo, omega_low, omega_high, oustaloup_order, prewarp_frequency}, or
-  /// null when the controller has no fractional term.
-  nlohmann::json fractional;
-  /// {tool_version, job_hash, run_folder, optimizer, seed, tuning_cost, validation_cost,
-  /// host, finished_utc, command}.
-  nlohmann::json provenance = nlohmann::json::object();
-};
+/// The gain file types live with their parser in the controllers layer (gain_file.hpp), so that
+/// the runtime library and results/ share one parser.
+inline constexpr int kGainFileSchemaVersion = controllers::kGainFileSchemaVersion;
+using ParamEntry = controllers::GainParameter;
+using RbfChannel = controllers::GainRbfChannel;
+/// Everything a gain file holds (controllers::GainFile). Build it with gain_set_from_record()
+/// or by hand.
+using GainSet = controllers::GainFile;
 
 /// Gain set of one run of a campaign record (docs/results.md "Record layout"): optimizer
 /// empty -> the best run by tuning cost (best_run_index); optimizer given and seed empty ->
@@ -61,7 +34,8 @@ struct GainSet {
 /// [-centre_span, centre_span], widths = width, zero weights). The fractional settings are
 /// /controller/fractional with alpha replaced by the parameter "alpha" if there is one; they
 /// are included only when the controller has a parameter named "alpha". `run_folder` is
-/// recorded in the provenance. Throws std::invalid_argument naming the missing or malformed
+/// recorded in the provenance. The structure settings are /controller/settings (job format;
+/// {} when absent). Throws std::invalid_argument naming the missing or malformed
 /// field (as a JSON pointer) or the run that does not exist.
 GainSet gain_set_from_record(const nlohmann::json& record, const std::string& optimizer = "",
                              std::optional<std::uint64_t> seed = std::nullopt,
@@ -69,7 +43,8 @@ GainSet gain_set_from_record(const nlohmann::json& record, const std::string& op
 
 /// JSON gain file value (schema_version 1).
 nlohmann::json gain_json(const GainSet& gains);
-/// Parses a JSON gain file back. Throws std::invalid_argument naming the field (pointer).
+/// Parses a JSON gain file back: controllers::parse_gain_file. Throws std::invalid_argument
+/// naming the field (pointer).
 GainSet parse_gain_json(const nlohmann::json& file);
 
 /// ROS 2 parameter file: "<node_name>:\n  ros__parameters:\n    name: value". Doubles are

@@ -81,6 +81,11 @@ struct RunResult {
   nlohmann::json to_json() const;
 };
 
+/// Batch key of the final re-scoring of a run's best gains (RunResult::tuning and ::validation):
+/// the scenario draws of those metrics are scenario_with_draws(s, job_seed, run_index,
+/// kFinalScoreBatch, index), so a re-simulation of the exported gains meets the same noise.
+inline constexpr std::uint64_t kFinalScoreBatch = ~std::uint64_t{0} - 2;
+
 /// Runs one optimizer with one seed on the problem of `evaluator`.
 RunResult run_tuning(Evaluator& evaluator, const OptimizerSpec& spec, std::uint64_t seed,
                      std::uint64_t run_index, std::int64_t budget, const RunControl& control = {});

@@ -1,0 +1,97 @@
+// The JSON gain file (schema_version 1, docs/results.md "Gain files"): its in-memory value and
+// the one parser of it. results/ writes the file (results::gain_json) and reads it back with
+// parse_gain_file(); the runtime library (runtime.hpp) turns it into a ready-to-step controller.
+//
+// Also here, because the gain file embeds them: the parser of the controller's structure
+// settings in the job format (docs/jobs.md "/controller/settings"; jobs/ forwards to it) and
+// the fractional-operator block ("fractional") with its writer.
+//
+// Errors: every parser throws std::invalid_argument("<JSON pointer>: <rule>"), e.g.
+// "/parameters/1/value: must be a finite number, got \"x\"". Non-finite numbers (a JSON value
+// built in memory, or an overflowing literal such as 1e999) are rejected.
+// Thread safety: pure functions of their arguments.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "controllers/controller.hpp"
+#include "controllers/fractional.hpp"
+#include "plant/model.hpp"
+
+namespace controllers {
+
+/// Version of the JSON gain file ("schema_version").
+inline constexpr int kGainFileSchemaVersion = 1;
+
+/// One controller parameter with its tuned (or fixed) value.
+struct GainParameter {
+  std::string name;  ///< snake_case, as in ParamInfo
+  double value = 0.0;
+  std::string unit;  ///< e.g. "1/s^(2-alpha)", "-"
+  std::string description;
+  bool tuned = false;  ///< searched by the optimizer (else kept at its job value)
+};
+
+/// RBF network constants of one channel (RbfParams).
+struct GainRbfChannel {
+  std::string channel;  ///< "wheel_r", "wheel_l", "joint_1", ... (channel_names())
+  /// inputs x hidden: centres[i][j] = input i of centre j.
+  std::vector<std::vector<double>> centres;
+  std::vector<double> widths;   ///< hidden, > 0
+  std::vector<double> weights;  ///< hidden, initial output weights
+  int inputs() const { return static_cast<int>(centres.size()); }
+  int hidden() const { return static_cast<int>(widths.size()); }
+};
+
+/// Everything a gain file holds. Plain value.
+struct GainFile {
+  std::string controller_type;            ///< e.g. "fosmc"
+  double control_period = 0.0;            ///< s
+  std::vector<GainParameter> parameters;  ///< every parameter, in the controller's order
+  std::vector<GainRbfChannel> rbf;        ///< one per channel, or empty (no fitted network)
+  /// Fractional operator at the control period (fractional_settings_json()), or null when the
+  /// controller has no fractional term.
+  nlohmann::json fractional;
+  /// Structure settings in the job format (docs/jobs.md "/controller/settings"); an empty
+  /// object means every default. Files written before this field existed omit it.
+  nlohmann::json settings = nlohmann::json::object();
+  /// {tool_version, job_hash, run_folder, optimizer, seed, tuning_cost, validation_cost,
+  /// host, finished_utc, command}.
+  nlohmann::json provenance = nlohmann::json::object();
+};
+
+/// Parses a JSON gain file: schema_version 1, required controller_type (string),
+/// control_period (finite, > 0) and parameters ([{name, value}, ...], finite values, unique
+/// names); optional rbf (channels with matching sizes, finite centres, finite widths > 0,
+/// finite weights), fractional (object or null), settings (object), provenance (object).
+/// Does not check the file against a controller (RuntimeController does). Throws
+/// std::invalid_argument naming the field by its JSON pointer.
+GainFile parse_gain_file(const nlohmann::json& file);
+
+/// One RBF channel object {centres, widths, weights} (extra keys ignored) at `pointer`, named
+/// `channel`. Throws std::invalid_argument naming the field.
+GainRbfChannel parse_gain_rbf_channel(const nlohmann::json& j, const std::string& channel,
+                                      const std::string& pointer);
+
+/// Names of the channels of a nominal model: wheel_r, wheel_l (mobile), joint_1 .. joint_n.
+std::vector<std::string> channel_names(const plant::Model& nominal);
+
+/// The "fractional" block of a gain file and of a campaign record: {method
+/// ("grunwald_letnikov" | "oustaloup" | "sum_of_exponentials"), alpha, h, memory_length,
+/// max_samples, caputo, omega_low, omega_high, oustaloup_order, prewarp_frequency,
+/// soe_tolerance}.
+nlohmann::json fractional_settings_json(const FractionalSettings& f);
+/// Inverse of fractional_settings_json(): every field required and of the right type, then
+/// FractionalSettings::IsValid(). Throws std::invalid_argument naming the field.
+FractionalSettings parse_fractional_settings(const nlohmann::json& f, const std::string& pointer);
+
+/// Structure settings from a settings object of the job format (docs/jobs.md
+/// "/controller/settings"; null or {} = every default), control_period in s. Strict: unknown
+/// fields, wrong types and unknown names throw std::invalid_argument("<pointer>/<field>: ...");
+/// the ranges are checked by ControllerSettings::IsValid (by make_controller).
+ControllerSettings parse_controller_settings(const nlohmann::json& settings, double control_period,
+                                             const std::string& pointer = "");
+
+}  // namespace controllers
