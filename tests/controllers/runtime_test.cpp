@@ -74,7 +74,6 @@ void fill(int k, const plant::Model& m, Measurement* x, Reference* r) {
   x->t = t;
   for (int i = 0; i < m.nq(); ++i) x->q(i) = 0.05 * std::sin(3.0 * t + i) + (i == 0 ? 0.5 * t : 0);
   for (int i = 0; i < m.nv(); ++i) x->eta(i) = 0.2 * std::cos(2.0 * t + 0.5 * i);
-  r->base.t = t;
   r->base.p = Eigen::Vector2d(0.5 * t, 0.0);
   r->base.heading = 0.0;
   r->base.speed = 0.5;

@@ -162,7 +162,7 @@ TEST(Ros2Yaml, NodeParametersWithCanonicalFloats) {
     EXPECT_EQ(std::strtod(v.c_str(), nullptr), p.value) << key;
   }
   const std::string f = "fosmc_controller.ros__parameters.fractional.";
-  EXPECT_EQ(kv.at(f + "method"), "\"grunwald_letnikov\"");
+  EXPECT_EQ(kv.at(f + "method"), "\"sum_of_exponentials\"");
   EXPECT_EQ(kv.at(f + "memory_length"), "1000") << "integers stay integers";
   EXPECT_EQ(kv.at(f + "h"), "0.001");
   EXPECT_EQ(kv.at(f + "caputo"), "true");

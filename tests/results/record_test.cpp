@@ -34,7 +34,10 @@ TEST(CampaignRecord, HoldsEveryRunWithSummaryGainsMetricsAndProvenance) {
   EXPECT_EQ(c["type"], "fosmc");
   EXPECT_EQ(c["channels"][0], "wheel_r");
   EXPECT_EQ(c["channels"][2], "joint_1");
-  EXPECT_EQ(c["fractional"]["method"], "grunwald_letnikov");
+  // The default operator (ControllerSettings::default_fractional_settings()) is the
+  // sum-of-exponentials realisation of full-memory GL; the record names it as such.
+  EXPECT_EQ(c["fractional"]["method"], "sum_of_exponentials");
+  EXPECT_EQ(c["fractional"]["soe_tolerance"], 1e-3);
   EXPECT_EQ(c["fractional"]["memory_length"], 1000);
   EXPECT_EQ(c["parameters"][0]["name"], "alpha");
   EXPECT_EQ(c["parameters"][0]["unit"], "-");

@@ -9,7 +9,7 @@
 //   2. replaying that rollout's measurements and references through RuntimeController::step
 //      gives every commanded torque of the trace bit for bit (the robot-loop API is the
 //      controller that ran);
-//   3. float32 gains: metrics within kFloat32RelativeTolerance (docs/controllers.md).
+//   3. float32 gains: every metric within kFloat32RelativeTolerance (docs/controllers.md).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -30,13 +30,19 @@ namespace {
 
 using nlohmann::json;
 
-// Relative deviation allowed for the metrics of float32-rounded gains (|float - double| <=
-// tol * |double| + kFloat32AbsoluteFloor). Rounding a gain to float changes it by <= 2^-24
-// relative (6e-8); the measured worst deviation over these scenarios is in docs/controllers.md
-// ("Runtime library"); 1e-3 leaves a margin of more than two orders of magnitude over it while
-// still catching a wrong parameter (a 1 % gain change moves joint_rmse by far more).
-constexpr double kFloat32RelativeTolerance = 1e-3;
-constexpr double kFloat32AbsoluteFloor = 1e-12;
+// Deviation allowed for the metrics of float32-rounded gains: |float - double| <= tol |double|
+// + floor. Rounding a gain to float changes it by <= 2^-24 relative (6e-8); measured here, the
+// worst relative deviation of any metric above kFloat32ReportFloor is 3.3e-7 (RBF-FOSMC, both
+// tests; docs/controllers.md "Runtime library"). 1e-5 keeps a 30x margin and still fails for
+// a wrong gain: changing any one tuned gain by 1e-4 relative moves some metric of every
+// scenario by 5.3e-5 to 4e-3 relative (measured once on these two problems).
+// Metrics quantised to the control period (rise/settling time) could jump by one period for
+// other gains; they do not here.
+constexpr double kFloat32RelativeTolerance = 1e-5;
+constexpr double kFloat32AbsoluteFloor = 1e-12;  // metric units (m, rad, N^2 m^2 s, ...)
+// Metrics below this magnitude are numerical zeros (e.g. the lateral error of a straight line
+// with a symmetric robot, ~1e-17 m): left out of the reported relative deviation.
+constexpr double kFloat32ReportFloor = 1e-9;
 
 tuner::TuningProblem quickstart_like(const json& settings) {
   tuner::TuningProblem pb;
@@ -161,7 +167,7 @@ void check_resimulation(const json& settings) {
         const double dev = std::abs(got32[i].second - want);
         EXPECT_LE(dev, kFloat32RelativeTolerance * std::abs(want) + kFloat32AbsoluteFloor)
             << name << ": float32 " << got32[i].second << " vs " << want;
-        if (std::abs(want) > 0 && dev / std::abs(want) > worst_float32) {
+        if (std::abs(want) > kFloat32ReportFloor && dev / std::abs(want) > worst_float32) {
           worst_float32 = dev / std::abs(want);
           worst_what = list[s].name + "/" + name;
         }

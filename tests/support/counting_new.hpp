@@ -16,6 +16,10 @@ inline long allocation_count() {
 }
 }  // namespace test_support
 
+// GCC 12 flags free() of memory from the replaced operator new when it inlines both
+// (-Wmismatched-new-delete); here malloc/free are the matching pair by construction.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 void* operator new(std::size_t n) {
   test_support::g_allocations.fetch_add(1, std::memory_order_relaxed);
   if (void* p = std::malloc(n ? n : 1)) return p;
@@ -27,3 +31,4 @@ void operator delete(void* p) noexcept {
 void operator delete(void* p, std::size_t) noexcept {
   std::free(p);
 }
+#pragma GCC diagnostic pop
