@@ -290,12 +290,13 @@ ControllerSettings parse_controller_settings(const json& s, double control_perio
     const json& f = s["fractional"];
     const std::string fp = pointer + "/fractional";
     if (!f.is_object()) bad(fp, "must be an object" + got(f));
-    only_keys(f, {"method", "memory_length", "omega_low", "omega_high", "order"}, fp);
+    only_keys(f, {"method", "memory_length", "omega_low", "omega_high", "order", "soe_tolerance"},
+              fp);
     FractionalSettings& fs = out.fractional;
     if (f.contains("method"))
-      fs.method = choice_at(f, "method", {"grunwald_letnikov", "oustaloup"}, fp) == 1
-                      ? FractionalSettings::Oustaloup
-                      : FractionalSettings::GrunwaldLetnikov;
+      fs.method = static_cast<FractionalSettings::Method>(choice_at(
+          f, "method", {"grunwald_letnikov", "oustaloup", "sum_of_exponentials"}, fp));
+    if (f.contains("soe_tolerance")) fs.soe_tolerance = number_at(f, "soe_tolerance", fp);
     if (f.contains("memory_length")) fs.memory_length = integer_at(f, "memory_length", fp);
     if (f.contains("omega_low")) fs.omega_low = number_at(f, "omega_low", fp);
     if (f.contains("omega_high")) fs.omega_high = number_at(f, "omega_high", fp);
