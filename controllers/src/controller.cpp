@@ -8,6 +8,7 @@
 
 #include "controllers/baselines.hpp"
 #include "controllers/fosmc.hpp"
+#include "controllers/predictive.hpp"
 #include "plant/dynamics.hpp"
 #include "plant/kinematics.hpp"
 
@@ -116,6 +117,38 @@ bool ControllerSettings::IsValid(std::string* why) const {
                     "must be in -3..3 (NB..PB)");
       }
     }
+  }
+  if (mpc.horizon < 1 || mpc.horizon > kMaxMpcHorizon) {
+    return fail(why, "mpc.horizon", mpc.horizon,
+                "must be an integer in [1, " + std::to_string(kMaxMpcHorizon) + "]");
+  }
+  const std::pair<const char*, double> mpc_positive[] = {
+      {"mpc.step", mpc.step},
+      {"mpc.max_speed_correction", mpc.max_speed_correction},
+      {"mpc.max_yaw_rate_correction", mpc.max_yaw_rate_correction},
+      {"mpc.max_joint_acceleration", mpc.max_joint_acceleration},
+      {"mpc.max_base_acceleration", mpc.max_base_acceleration},
+      {"mpc.max_base_angular_acceleration", mpc.max_base_angular_acceleration},
+      {"aukf.position_noise", aukf.position_noise},
+      {"aukf.heading_noise", aukf.heading_noise},
+      {"aukf.wheel_rate_noise", aukf.wheel_rate_noise},
+      {"aukf.joint_angle_noise", aukf.joint_angle_noise},
+      {"aukf.joint_rate_noise", aukf.joint_rate_noise}};
+  for (const auto& [name, value] : mpc_positive) {
+    if (!positive_finite(value)) return fail(why, name, value, "must be finite and > 0");
+  }
+  if (mpc.qp_max_iterations < 1) {
+    return fail(why, "mpc.qp_max_iterations", mpc.qp_max_iterations, "must be an integer >= 1");
+  }
+  if (mpc.gauss_newton_iterations < 1) {
+    return fail(why, "mpc.gauss_newton_iterations", mpc.gauss_newton_iterations,
+                "must be an integer >= 1");
+  }
+  if (!(aukf.forgetting > 0 && aukf.forgetting < 1)) {
+    return fail(why, "aukf.forgetting", aukf.forgetting, "must be in (0, 1)");
+  }
+  if (!(aukf.noise_floor_ratio >= 0 && aukf.noise_floor_ratio <= 1)) {
+    return fail(why, "aukf.noise_floor_ratio", aukf.noise_floor_ratio, "must be in [0, 1]");
   }
   for (size_t i = 0; i < constant_torque.size(); ++i) {
     if (!std::isfinite(constant_torque[i])) {
@@ -230,13 +263,7 @@ void Controller::compute(ControllerState& state, const ControlInput& in, plant::
         nominal_, g, in.base, in.q, in.period,
         settings_.wheel_acceleration == WheelAccelerationReference::kFiniteDifference,
         state.wheels);
-    for (int c = 0; c < 2; ++c) {
-      state.q_ref(c) = state.wheels.angle(c);
-      state.qd_ref(c) = state.wheels.rate(c);
-      state.qdd_ref(c) = state.wheels.accel(c);
-    }
-    state.base_speed_cmd = state.wheels.twist(0);
-    state.base_yaw_rate_cmd = state.wheels.twist(1);
+    set_wheel_channels(state, in);
   }
   for (int c = arm0; c < nv; ++c) {
     state.q_ref(c) = in.q_ref(c);
@@ -256,6 +283,19 @@ void Controller::compute(ControllerState& state, const ControlInput& in, plant::
   control_law(state, in, tau);
 }
 
+void Controller::set_wheel_channels(ControllerState& state, const ControlInput& in) const {
+  if (nominal_.fixed_base()) return;
+  for (int c = 0; c < 2; ++c) {
+    state.q_ref(c) = state.wheels.angle(c);
+    state.qd_ref(c) = state.wheels.rate(c);
+    state.qdd_ref(c) = state.wheels.accel(c);
+    state.error(c) = state.q_ref(c) - in.q(3 + c);
+    state.error_rate(c) = state.qd_ref(c) - in.eta(c);
+  }
+  state.base_speed_cmd = state.wheels.twist(0);
+  state.base_yaw_rate_cmd = state.wheels.twist(1);
+}
+
 void Controller::nominal_inverse_dynamics(ControllerState& state, const ControlInput& in,
                                           const plant::VecV& a, plant::VecV& tau) const {
   const plant::MatV& M = plant::reduced_mass_matrix(nominal_, state.nominal_data, in.q);
@@ -266,8 +306,9 @@ void Controller::nominal_inverse_dynamics(ControllerState& state, const ControlI
 }
 
 const std::vector<std::string>& controller_types() {
-  static const std::vector<std::string> types = {"fosmc",     "smc",   "pid",  "ct_pd",
-                                                 "fuzzy_pid", "ndobc", "none", "constant"};
+  static const std::vector<std::string> types = {"fosmc",     "smc",     "pid",     "ct_pd",
+                                                 "fuzzy_pid", "ndobc",   "mpc_smc", "aukf_nmpc",
+                                                 "none",      "constant"};
   return types;
 }
 
@@ -279,6 +320,8 @@ std::unique_ptr<Controller> make_controller(const std::string& type, const plant
   if (type == "fuzzy_pid") return std::make_unique<PidController>(nominal, settings, true);
   if (type == "ct_pd") return std::make_unique<CtPdController>(nominal, settings);
   if (type == "ndobc") return std::make_unique<NdobController>(nominal, settings);
+  if (type == "mpc_smc") return std::make_unique<MpcSmcController>(nominal, settings);
+  if (type == "aukf_nmpc") return std::make_unique<AukfNmpcController>(nominal, settings);
   if (type == "none") return std::make_unique<ConstantController>(nominal, settings, true);
   if (type == "constant") return std::make_unique<ConstantController>(nominal, settings, false);
   std::string allowed;

@@ -34,7 +34,13 @@ void update_wheel_reference(const plant::Model& model, const KanayamaGains& gain
                             const plant::BaseReferenceSample& ref, const plant::VecQ& q, double T,
                             bool finite_difference, WheelReference& w) {
   const PostureError e = posture_error(ref, q(0), q(1), q(2));
-  w.twist = kanayama_command(gains, ref, e);
+  set_wheel_command(model, kanayama_command(gains, ref, e), ref, q, T, finite_difference, w);
+}
+
+void set_wheel_command(const plant::Model& model, const Eigen::Vector2d& twist,
+                       const plant::BaseReferenceSample& ref, const plant::VecQ& q, double T,
+                       bool finite_difference, WheelReference& w) {
+  w.twist = twist;
   w.rate_prev = w.rate;
   w.rate = plant::wheel_rates(model, w.twist(0), w.twist(1));
   if (!w.initialised) {

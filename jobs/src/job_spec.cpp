@@ -388,6 +388,28 @@ controllers::ControllerSettings controller_settings(const json& s, double contro
   rules("fuzzy_kp_rules", &out.fuzzy_kp_rules);
   rules("fuzzy_ki_rules", &out.fuzzy_ki_rules);
   rules("fuzzy_kd_rules", &out.fuzzy_kd_rules);
+  const json& mpc = sub(s, "mpc");
+  MpcSettings& m = out.mpc;
+  m.horizon = integer(mpc, "horizon", m.horizon);
+  m.step = num(mpc, "step", m.step);
+  m.qp_max_iterations = integer(mpc, "qp_max_iterations", m.qp_max_iterations);
+  m.gauss_newton_iterations = integer(mpc, "gauss_newton_iterations", m.gauss_newton_iterations);
+  m.max_speed_correction = num(mpc, "max_speed_correction", m.max_speed_correction);
+  m.max_yaw_rate_correction = num(mpc, "max_yaw_rate_correction", m.max_yaw_rate_correction);
+  m.max_joint_acceleration = num(mpc, "max_joint_acceleration", m.max_joint_acceleration);
+  m.max_base_acceleration = num(mpc, "max_base_acceleration", m.max_base_acceleration);
+  m.max_base_angular_acceleration =
+      num(mpc, "max_base_angular_acceleration", m.max_base_angular_acceleration);
+  const json& aukf = sub(s, "aukf");
+  AukfSettings& k = out.aukf;
+  k.adaptive = boolean(aukf, "adaptive", k.adaptive);
+  k.forgetting = num(aukf, "forgetting", k.forgetting);
+  k.position_noise = num(aukf, "position_noise", k.position_noise);
+  k.heading_noise = num(aukf, "heading_noise", k.heading_noise);
+  k.wheel_rate_noise = num(aukf, "wheel_rate_noise", k.wheel_rate_noise);
+  k.joint_angle_noise = num(aukf, "joint_angle_noise", k.joint_angle_noise);
+  k.joint_rate_noise = num(aukf, "joint_rate_noise", k.joint_rate_noise);
+  k.noise_floor_ratio = num(aukf, "noise_floor_ratio", k.noise_floor_ratio);
   const json& torque = sub(s, "torque");
   if (torque.is_array()) {
     for (const auto& x : torque) out.constant_torque.push_back(x.is_number() ? x.get<double>() : 0);

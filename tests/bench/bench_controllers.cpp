@@ -120,3 +120,71 @@ BENCHMARK(BM_RbfFosmcRollout2sSemiImplicitEuler)->Unit(benchmark::kMillisecond)-
 }  // namespace
 
 BENCHMARK_MAIN();
+
+// Predictive controllers (predictive.hpp): one control step on the figure-eight (the base MPC
+// model changes at every step, so the condensed QP of mpc_smc is rebuilt each time) and one 2 s
+// rollout of the default reference. Counters: QP/filter fallbacks of the rollout.
+namespace predictive {
+
+void step(benchmark::State& st, const char* type) {
+  const auto c = controllers::make_controller(type, model());
+  auto s = c->make_state(c->default_params());
+  controllers::ControlInput in = controllers::ControlInput::zeros(model());
+  in.q(5) = 0.3;
+  in.q(6) = 0.6;
+  in.q(7) = -0.5;
+  in.q_ref(2) = 0.31;
+  in.q_ref(3) = 0.6;
+  in.q_ref(4) = -0.5;
+  plant::BaseReference base;
+  base.kind = plant::BaseReference::Kind::kFigureEight;
+  base.speed = 0.5;
+  plant::VecV tau;
+  int k = 0;
+  for (; k < 200; ++k) {
+    in.t = k * 1e-3;
+    in.base = base.sample(in.t);
+    c->compute(*s, in, tau);
+  }
+  for (auto _ : st) {
+    in.t = (++k) * 1e-3;
+    in.base = base.sample(in.t);
+    in.q(5) += 1e-9;
+    c->compute(*s, in, tau);
+    benchmark::DoNotOptimize(tau.data());
+  }
+  st.counters["fallbacks"] = static_cast<double>(s->numerical_fallbacks);
+}
+void BM_MpcSmcStep(benchmark::State& st) {
+  step(st, "mpc_smc");
+}
+BENCHMARK(BM_MpcSmcStep);
+void BM_AukfNmpcStep(benchmark::State& st) {
+  step(st, "aukf_nmpc");
+}
+BENCHMARK(BM_AukfNmpcStep);
+
+void rollout(benchmark::State& st, const char* type) {
+  const auto c = controllers::make_controller(type, model());
+  const controllers::Params p = c->default_params();
+  const tuner::SimulationSettings sim;
+  const tuner::Scenario sc;
+  const plant::Model truth = tuner::scenario_plant(model(), sc);
+  const tuner::PreparedReference ref =
+      tuner::prepare_reference(model(), tuner::default_reference(), sim);
+  tuner::Trace trace;
+  for (auto _ : st) {
+    const auto r = tuner::rollout_prepared(truth, *c, p, sc, ref, sim, &trace);
+    benchmark::DoNotOptimize(r.metrics.joint_rmse);
+  }
+}
+void BM_MpcSmcRollout2s(benchmark::State& st) {
+  rollout(st, "mpc_smc");
+}
+BENCHMARK(BM_MpcSmcRollout2s)->Unit(benchmark::kMillisecond);
+void BM_AukfNmpcRollout2s(benchmark::State& st) {
+  rollout(st, "aukf_nmpc");
+}
+BENCHMARK(BM_AukfNmpcRollout2s)->Unit(benchmark::kMillisecond);
+
+}  // namespace predictive

@@ -158,3 +158,26 @@ TEST(JobSpec, ControllerSettingsFromJson) {
   EXPECT_EQ(cs.pid_feedforward, controllers::Feedforward::kNominal);
   EXPECT_DOUBLE_EQ(cs.control_period, 0.002);
 }
+
+TEST(JobSpec, PredictiveControllerSettingsAndParameters) {
+  const json s = {{"mpc", {{"horizon", 12}, {"step", 0.05}, {"gauss_newton_iterations", 3}}},
+                  {"aukf", {{"adaptive", false}, {"forgetting", 0.9}, {"joint_rate_noise", 0.02}}}};
+  const auto cs = jobs::controller_settings(s, 0.001);
+  EXPECT_EQ(cs.mpc.horizon, 12);
+  EXPECT_DOUBLE_EQ(cs.mpc.step, 0.05);
+  EXPECT_EQ(cs.mpc.gauss_newton_iterations, 3);
+  EXPECT_EQ(cs.mpc.qp_max_iterations, controllers::MpcSettings{}.qp_max_iterations);
+  EXPECT_FALSE(cs.aukf.adaptive);
+  EXPECT_DOUBLE_EQ(cs.aukf.forgetting, 0.9);
+  EXPECT_DOUBLE_EQ(cs.aukf.joint_rate_noise, 0.02);
+  // Both types are usable from a job: settings, parameter overrides and tune lists validate.
+  for (const char* type : {"mpc_smc", "aukf_nmpc"}) {
+    const json job = {{"controller",
+                       {{"type", type},
+                        {"settings", s},
+                        {"tune", {type == std::string("mpc_smc") ? "mpc_r_arm" : "nmpc_r_arm"}}}}};
+    EXPECT_TRUE(jobs::validate(job).empty()) << type;
+    const jobs::JobSpec spec = jobs::parse(job, "job.json");
+    EXPECT_EQ(spec.controller.type, type);
+  }
+}

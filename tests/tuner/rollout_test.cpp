@@ -79,7 +79,7 @@ TEST_P(ControllerTrackingTest, DefaultsTrackDefaultReferenceOnNominalPlant) {
 
 INSTANTIATE_TEST_SUITE_P(ControllerTracking, ControllerTrackingTest,
                          ::testing::Values("fosmc", "rbf_fosmc", "smc", "pid", "fuzzy_pid", "ct_pd",
-                                           "ndobc"));
+                                           "ndobc", "mpc_smc", "aukf_nmpc"));
 
 TEST(RolloutTest, RbfFosmcBeatsFosmcUnderUnknownPayload) {
   tuner::Scenario load;
@@ -95,6 +95,34 @@ TEST(RolloutTest, RbfFosmcBeatsFosmcUnderUnknownPayload) {
               b.metrics.joint_steady_band);
   EXPECT_LT(b.metrics.joint_rmse, a.metrics.joint_rmse);
   EXPECT_LT(b.metrics.joint_steady_band, a.metrics.joint_steady_band);
+}
+
+// The seed's predictive comparison systems under the seed's unknown 300 g payload: the
+// AUKF's lumped-disturbance estimate on joint 1 (as a torque, Mbar_nom d^, with NDOBC's sign:
+// Mbar eta_dot + h + friction = tau + d) approaches minus the payload's gravity torque
+// m g l ~ 0.3 * 9.81 * 0.5 ~ 1.5 N m (the same physics bound as the RBF residual test below),
+// and both reject the payload better than computed torque (no
+// disturbance handling).
+TEST(RolloutTest, PredictiveControllersRejectAnUnknownPayload) {
+  tuner::Scenario load;
+  load.name = "load";
+  load.payload_mass = kSeedPayload;
+  tuner::Trace trace;
+  const auto ct = run("ct_pd", {}, load);
+  const auto mpc = run("mpc_smc", {}, load);
+  const auto aukf = run("aukf_nmpc", {}, load, &trace);
+  ASSERT_TRUE(ct.completed() && mpc.completed() && aukf.completed()) << aukf.message;
+  const double d1 = trace.compensation.row(2).segment(trace.samples - 101, 100).mean();
+  std::printf(
+      "payload: joint rmse ct_pd %.3e mpc_smc %.3e aukf_nmpc %.3e; band %.3e %.3e %.3e;"
+      " aukf joint-1 disturbance %.4f N m\n",
+      ct.metrics.joint_rmse, mpc.metrics.joint_rmse, aukf.metrics.joint_rmse,
+      ct.metrics.joint_steady_band, mpc.metrics.joint_steady_band, aukf.metrics.joint_steady_band,
+      d1);
+  EXPECT_LT(d1, -1.0);
+  EXPECT_GT(d1, -2.0);
+  EXPECT_LT(mpc.metrics.joint_rmse, ct.metrics.joint_rmse);
+  EXPECT_LT(aukf.metrics.joint_rmse, ct.metrics.joint_rmse);
 }
 
 TEST(RolloutTest, SameInputsGiveBitIdenticalTrace) {

@@ -120,6 +120,32 @@ struct RbfOptions {
   bool scales_switching_gain = false;
 };
 
+/// Predictive controllers "mpc_smc" and "aukf_nmpc" (predictive.hpp): horizons, solver budgets
+/// and input bounds (structure, not tuned).
+struct MpcSettings {
+  int horizon = 10;                       ///< prediction steps N, 1 .. kMaxMpcHorizon (25)
+  double step = 0.04;                     ///< s, prediction step Tp (> 0); horizon N Tp
+  int qp_max_iterations = 50;             ///< active-set iterations per QP (>= 1)
+  int gauss_newton_iterations = 2;        ///< aukf_nmpc: Gauss-Newton iterations per step (>= 1)
+  double max_speed_correction = 0.5;      ///< m/s, mpc_smc: |v - v_r| bound (> 0)
+  double max_yaw_rate_correction = 2.0;   ///< rad/s, mpc_smc: |w - w_r| bound (> 0)
+  double max_joint_acceleration = 200.0;  ///< rad/s^2, arm: |correction| (mpc_smc), |a| (aukf_nmpc)
+  double max_base_acceleration = 3.0;     ///< m/s^2, aukf_nmpc: |a_v| bound (> 0)
+  double max_base_angular_acceleration = 20.0;  ///< rad/s^2, aukf_nmpc: |a_w| bound (> 0)
+};
+
+/// Adaptive unscented Kalman filter of "aukf_nmpc" (ukf.hpp, predictive.hpp).
+struct AukfSettings {
+  bool adaptive = true;      ///< Sage-Husa estimation of the measurement noise covariance R
+  double forgetting = 0.98;  ///< Sage-Husa b, in (0, 1)
+  /// Initial measurement-noise standard deviations (R_0; > 0): x and y (m), heading (rad),
+  /// wheel rates (rad/s), joint angles (rad), joint rates (rad/s).
+  double position_noise = 1e-3, heading_noise = 1e-3, wheel_rate_noise = 1e-2,
+         joint_angle_noise = 1e-4, joint_rate_noise = 1e-3;
+  /// The adapted std is kept >= noise_floor_ratio x its initial value ([0, 1]).
+  double noise_floor_ratio = 1e-3;
+};
+
 /// Structure settings of every controller type (not tuned). One struct for all types keeps the
 /// factory and the job schema simple; each type reads the fields it documents.
 struct ControllerSettings {
@@ -138,6 +164,8 @@ struct ControllerSettings {
   /// -3..3 (NB..PB). Empty: the documented default tables (baselines.hpp).
   std::vector<int> fuzzy_kp_rules, fuzzy_ki_rules, fuzzy_kd_rules;
   std::vector<double> constant_torque;  ///< "constant": tau (nv), N m; empty = zeros
+  MpcSettings mpc{};                    ///< "mpc_smc", "aukf_nmpc"
+  AukfSettings aukf{};                  ///< "aukf_nmpc"
 
   static FractionalSettings default_fractional_settings();
   /// Names the field, its value and the rule on failure.
@@ -177,10 +205,13 @@ struct ControllerState {
   plant::VecV q_ref, qd_ref, qdd_ref;  ///< references used (wheels from the outer loop)
   plant::VecV error, error_rate;       ///< e = q_ref - q, e_dot = qd_ref - eta (measured)
   plant::VecV sliding;                 ///< s per channel (sliding-mode types; else 0)
-  plant::VecV compensation;            ///< RBF f_hat (N m) or NDOBC d_hat (N m); else 0
-  plant::VecV friction_nominal;        ///< nominal friction torque used (N m)
-  double base_speed_cmd = 0.0;         ///< m/s, outer-loop forward speed command
-  double base_yaw_rate_cmd = 0.0;      ///< rad/s, outer-loop yaw-rate command
+  plant::VecV compensation;      ///< RBF f_hat, NDOBC d_hat or AUKF-NMPC Mbar_nom d^ (N m); else 0
+  plant::VecV friction_nominal;  ///< nominal friction torque used (N m)
+  double base_speed_cmd = 0.0;   ///< m/s, outer-loop forward speed command
+  double base_yaw_rate_cmd = 0.0;  ///< rad/s, outer-loop yaw-rate command
+  /// Control steps where a numerical failure (solver failure, non-finite number, failed
+  /// factorisation) made the law fall back to a safe value (predictive controllers count it).
+  long numerical_fallbacks = 0;
 
   /// RBF network input of the last step per channel (rbf_input_dim x nv, normalised units);
   /// rbf_input_dim = 0 when the controller has no network. With the rollout's record of the
@@ -236,6 +267,10 @@ class Controller {
   /// Type-specific checks of Params (beyond bounds); default: none.
   virtual bool check_params(const Params&, std::string*) const { return true; }
 
+  /// Copies the wheel references of state.wheels into the wheel channels (q_ref, qd_ref,
+  /// qdd_ref, error, error_rate, outer-loop commands): for types that run their own outer loop.
+  void set_wheel_channels(ControllerState& state, const ControlInput& in) const;
+
   /// tau = Mbar_nom(q) a + h_nom(q, eta) [+ friction_nom(eta)] into tau (nv).
   void nominal_inverse_dynamics(ControllerState& state, const ControlInput& in,
                                 const plant::VecV& a, plant::VecV& tau) const;
@@ -250,7 +285,8 @@ class Controller {
 /// Type names accepted by make_controller().
 const std::vector<std::string>& controller_types();
 
-/// Factory by name: "fosmc", "smc", "pid", "ct_pd", "fuzzy_pid", "ndobc", "none", "constant".
+/// Factory by name: "fosmc", "smc", "pid", "ct_pd", "fuzzy_pid", "ndobc", "mpc_smc",
+/// "aukf_nmpc", "none", "constant".
 /// Throws std::invalid_argument naming the allowed types or the invalid settings field.
 std::unique_ptr<Controller> make_controller(const std::string& type, const plant::Model& nominal,
                                             const ControllerSettings& settings = {});

@@ -65,6 +65,14 @@ struct WheelReference {
   void reset() { *this = WheelReference{}; }
 };
 
+/// Wheel references from a base velocity command `twist` = (v m/s, w rad/s) at the control
+/// period T: commanded rates, integrated angles (measured wheel angles q(3), q(4) on the first
+/// call) and the acceleration reference (see file comment). Shared by every outer loop (this
+/// one and the predictive ones). Requires a mobile model.
+void set_wheel_command(const plant::Model& model, const Eigen::Vector2d& twist,
+                       const plant::BaseReferenceSample& ref, const plant::VecQ& q, double T,
+                       bool finite_difference, WheelReference& w);
+
 /// One outer-loop update at the control period T: posture error from the measured q (x, y,
 /// phi = q(0..2)), command, wheel rates, integrated wheel angles. `finite_difference` selects
 /// the acceleration reference (see file comment). Requires a mobile model.
