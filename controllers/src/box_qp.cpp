@@ -171,6 +171,7 @@ void LinearMpc::build(const MatMpcA& A, const MatMpcB& B, const VecMpcX& q, cons
       F_.block(i * nu, 0, nu, nx).noalias() += G[k - 1 - i].transpose() * Q * Ak[k];
     }
   }
+  llt_.compute(H_);
 }
 
 void LinearMpc::linear_term(const VecMpcX& x0, VecQp& f) const {
@@ -199,6 +200,19 @@ BoxQpResult LinearMpc::solve(const VecMpcX& x0, const VecMpcU& lb, const VecMpcU
     }
   }
   warm.valid = true;
+  if (llt_.info() == Eigen::Success && f.allFinite()) {
+    VecQp u = -f;
+    llt_.solveInPlace(u);
+    bool inside = u.allFinite();
+    for (int i = 0; i < n_ && inside; ++i) inside = u(i) >= lo(i) && u(i) <= hi(i);
+    if (inside) {
+      warm.inputs = u;
+      warm.set.fill(0);
+      BoxQpResult r;
+      r.status = BoxQpStatus::kSolved;
+      return r;
+    }
+  }
   VecQp x = warm.inputs;
   WorkingSet set = warm.set;
   const BoxQpResult r = solve_box_qp(H_, f, lo, hi, max_iterations, x, set, ws);

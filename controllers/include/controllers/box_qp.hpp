@@ -118,12 +118,16 @@ class LinearMpc {
   /// Solves for x0 with input bounds lb, ub (nu each), warm-started from `warm` (shifted by
   /// one step: u_k <- u_{k+1}, the last input repeated) and updated with the new solution.
   /// On a failed solve `warm` keeps the shifted previous inputs (clamped) as the answer.
+  /// The unconstrained minimiser -H^-1 f (factorised once in build()) is tried first: when it
+  /// lies inside the bounds it is the solution (KKT with no active bound) and no active-set
+  /// iteration is run (result: kSolved, 0 iterations, 0 factorisations).
   BoxQpResult solve(const VecMpcX& x0, const VecMpcU& lb, const VecMpcU& ub, int max_iterations,
                     MpcWarmStart& warm, BoxQpWorkspace& ws) const;
 
  private:
   int nx_ = 0, nu_ = 0, N_ = 0, n_ = 0;
   MatQp H_;
+  Eigen::LLT<MatQp> llt_;  // of H_, for the unconstrained minimiser
   Eigen::Matrix<double, kMaxQpVars, kMaxMpcStates> F_;
 };
 
