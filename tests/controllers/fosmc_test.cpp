@@ -140,7 +140,11 @@ TEST(FosmcTest, EveryControllerDescribesItsParametersConsistently) {
         EXPECT_FALSE(info.unit.empty()) << type << "." << info.name;
       }
       const bool mobile = !m.fixed_base();
-      EXPECT_EQ(c->parameter_index("k_th") >= 0, mobile && type != "none" && type != "constant")
+      // Every mobile controller closes the Kanayama outer loop, except the predictive ones,
+      // whose MPC replaces it (predictive.hpp).
+      const bool own_outer_loop = type == "mpc_smc" || type == "aukf_nmpc";
+      EXPECT_EQ(c->parameter_index("k_th") >= 0,
+                mobile && type != "none" && type != "constant" && !own_outer_loop)
           << type;
       std::string why;
       EXPECT_TRUE(c->IsValid(c->default_params(), &why)) << type << ": " << why;
