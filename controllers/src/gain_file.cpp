@@ -242,7 +242,8 @@ ControllerSettings parse_controller_settings(const json& s, double control_perio
   only_keys(
       s,
       {"rbf", "surface", "switching", "fractional", "friction_compensation", "wheel_acceleration",
-       "feedforward", "fuzzy_kp_rules", "fuzzy_ki_rules", "fuzzy_kd_rules", "torque"},
+       "feedforward", "fuzzy_kp_rules", "fuzzy_ki_rules", "fuzzy_kd_rules", "torque", "mpc",
+       "aukf"},
       pointer);
   if (s.contains("rbf")) {
     const json& rbf = s["rbf"];
@@ -321,6 +322,50 @@ ControllerSettings parse_controller_settings(const json& s, double control_perio
         {"fuzzy_kd_rules", &out.fuzzy_kd_rules}})
     if (s.contains(key)) *table = rule_table(s[key], pointer + "/" + key);
   if (s.contains("torque")) out.constant_torque = finite_numbers(s["torque"], pointer + "/torque");
+  // Predictive controllers (predictive.hpp): every field optional, defaults from the structs.
+  auto section = [&](const char* key, std::initializer_list<const char*> allowed) -> const json* {
+    if (!s.contains(key)) return nullptr;
+    const json& o = s[key];
+    if (!o.is_object()) bad(pointer + "/" + key, "must be an object" + got(o));
+    only_keys(o, allowed, pointer + "/" + key);
+    return &o;
+  };
+  auto num = [](const json& o, const char* k, const std::string& p, double* v) {
+    if (o.contains(k)) *v = number_at(o, k, p);
+  };
+  auto integer = [](const json& o, const char* k, const std::string& p, int* v) {
+    if (o.contains(k)) *v = integer_at(o, k, p);
+  };
+  if (const json* o = section("mpc", {"horizon", "step", "qp_max_iterations",
+                                      "gauss_newton_iterations", "max_speed_correction",
+                                      "max_yaw_rate_correction", "max_joint_acceleration",
+                                      "max_base_acceleration", "max_base_angular_acceleration"})) {
+    const std::string p = pointer + "/mpc";
+    MpcSettings& m = out.mpc;
+    integer(*o, "horizon", p, &m.horizon);
+    num(*o, "step", p, &m.step);
+    integer(*o, "qp_max_iterations", p, &m.qp_max_iterations);
+    integer(*o, "gauss_newton_iterations", p, &m.gauss_newton_iterations);
+    num(*o, "max_speed_correction", p, &m.max_speed_correction);
+    num(*o, "max_yaw_rate_correction", p, &m.max_yaw_rate_correction);
+    num(*o, "max_joint_acceleration", p, &m.max_joint_acceleration);
+    num(*o, "max_base_acceleration", p, &m.max_base_acceleration);
+    num(*o, "max_base_angular_acceleration", p, &m.max_base_angular_acceleration);
+  }
+  if (const json* o = section("aukf", {"adaptive", "forgetting", "position_noise",
+                                       "heading_noise", "wheel_rate_noise", "joint_angle_noise",
+                                       "joint_rate_noise", "noise_floor_ratio"})) {
+    const std::string p = pointer + "/aukf";
+    AukfSettings& k = out.aukf;
+    if (o->contains("adaptive")) k.adaptive = boolean_at(*o, "adaptive", p);
+    num(*o, "forgetting", p, &k.forgetting);
+    num(*o, "position_noise", p, &k.position_noise);
+    num(*o, "heading_noise", p, &k.heading_noise);
+    num(*o, "wheel_rate_noise", p, &k.wheel_rate_noise);
+    num(*o, "joint_angle_noise", p, &k.joint_angle_noise);
+    num(*o, "joint_rate_noise", p, &k.joint_rate_noise);
+    num(*o, "noise_floor_ratio", p, &k.noise_floor_ratio);
+  }
   return out;
 }
 
