@@ -2,12 +2,14 @@
 // Logs and progress go to stderr; machine output (--json) to stdout.
 #include <CLI/CLI.hpp>
 #include <cmath>
+#include <cstdlib>
 #include <iostream>
 #include <optional>
 
 #include "cli_common.hpp"
 #include "jobs/validate.hpp"
 #include "run.hpp"
+#include "serve.hpp"
 
 namespace {
 template <typename Issues>
@@ -75,6 +77,33 @@ int main(int argc, char** argv) {
   val->add_option("jobs", validate_files, "Job files (JSON)")->required();
   CLI::App* schema = app.add_subcommand("schema", "Print the job JSON Schema");
 
+  tuner_cli::ServeOptions serve;
+  CLI::App* serve_cmd = app.add_subcommand(
+      "serve", "HTTP job service: submit, watch, cancel jobs and fetch gains (docs/service.md)");
+  serve_cmd->add_option("--db", serve.db_path, "SQLite job database (created when missing)")
+      ->required();
+  serve_cmd->add_option("--data", serve.data_dir,
+                        "Folder of the run folders (default: <db name>-runs beside the db)");
+  serve_cmd->add_option("--host", serve.host, "Address to bind")->default_val("127.0.0.1");
+  serve_cmd->add_option("--port", serve.port, "TCP port (0 = any free port)")
+      ->default_val(8080)
+      ->check(CLI::Range(0, 65535));
+  serve_cmd->add_option("--workers", serve.workers, "Jobs run at once (0 = only queue them)")
+      ->default_val(1)
+      ->check(CLI::Range(0, 256));
+  serve_cmd->add_option("--token", serve.token,
+                        "Bearer token required on every request (default: $TUNER_TOKEN)");
+  serve_cmd->add_option("--job-threads", serve.job_threads,
+                        "Evaluator threads per job (0 = the job's threads field)")
+      ->check(CLI::NonNegativeNumber);
+  serve_cmd->add_option("--max-body", serve.max_body_bytes, "Largest request body, bytes")
+      ->check(CLI::PositiveNumber);
+  serve_cmd->add_option("--timeout", serve.request_timeout_s,
+                        "Read / write timeout of a request, s")
+      ->check(CLI::PositiveNumber);
+  serve_cmd->add_option("--lease", serve.lease_s, "Worker lease, s (renewed every second)")
+      ->check(CLI::Range(2.0, 86400.0));
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -85,6 +114,11 @@ int main(int argc, char** argv) {
     if (run_cmd->parsed()) {
       for (int i = 0; i < argc; ++i) run.command += (i ? " " : "") + std::string(argv[i]);
       return tuner_cli::run_job(run);
+    }
+    if (serve_cmd->parsed()) {
+      if (serve.token.empty())
+        if (const char* t = std::getenv("TUNER_TOKEN")) serve.token = t;
+      return tuner_cli::run_serve(serve);
     }
     if (cmp->parsed())
       return tuner_cli::run_compare(compare_runs, compare_target, compare_json, compare_html);

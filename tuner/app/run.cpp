@@ -17,11 +17,8 @@
 #include <sstream>
 
 #include "cli_common.hpp"
-#include "job_problem.hpp"
-#include "jobs/job_spec.hpp"
+#include "campaign_runner.hpp"
 #include "outputs.hpp"
-#include "results/files.hpp"
-#include "tuner/campaign.hpp"
 
 namespace tuner_cli {
 namespace {
@@ -89,107 +86,57 @@ class ProgressPrinter {
 
 int run_job(const RunOptions& opt) {
   const json given = read_json_file(opt.job_path);
-  jobs::JobSpec job = jobs::parse(given, opt.job_path);
-  if (opt.seed) job.seeds = {*opt.seed};
-  if (opt.threads) job.threads = *opt.threads;
-  if (opt.budget) job.budget.evaluations = *opt.budget;
-  if (!opt.out_dir.empty()) job.outputs.dir = opt.out_dir;
-  const tuner::TuningProblem problem = problem_from_job(job, opt.job_path);
-  const json resolved = jobs::resolved_json(job);
-  // The hash identifies what determines the numbers: thread count and output folder do not.
-  jobs::JobSpec hashed = job;
-  hashed.threads = 0;
-  hashed.outputs.dir = jobs::OutputsSpec{}.dir;
-  const std::string hash = jobs::job_hash(hashed);
+  const PreparedJob pj =
+      prepare_job(given, opt.job_path, {opt.threads, opt.seed, opt.budget, opt.out_dir});
+  const jobs::JobSpec& job = pj.job;
 
   // Run folder: new, or the one being resumed.
-  json checkpoint = json::object();
   fs::path folder;
   if (!opt.resume_dir.empty()) {
     folder = opt.resume_dir;
     const fs::path cp = folder / "checkpoint.json";
     if (!fs::exists(cp))
       throw std::runtime_error("cannot resume: " + cp.string() + " does not exist");
-    checkpoint = read_json_file(cp.string());
-    if (checkpoint.value("job_hash", std::string()) != hash)
-      throw std::runtime_error(
-          "cannot resume: " + folder.string() + " was started from a different job (hash " +
-          checkpoint.value("job_hash", std::string("?")) + ", this job " + hash + ")");
   } else {
     folder = make_run_folder(job.outputs.dir, job.name);
-    write_file_atomically((folder / "job.json").string(), given.dump(2) + "\n");
-    write_file_atomically((folder / "job.resolved.json").string(), resolved.dump(2) + "\n");
+    write_job_files(pj, folder);
   }
   std::cerr << "tuner: run folder " << folder.string() << "\n";
-
-  tuner::Evaluator evaluator(problem, job.threads);
-  std::cerr << "tuner: " << problem.controller_type << ", " << evaluator.bounds().dimension()
-            << " tuned parameters, " << problem.scenarios.size() << " tuning + "
-            << problem.validation.size() << " held-out scenarios, " << job.optimizers.size()
-            << " optimizer(s) x " << job.seeds.size() << " seed(s), budget "
-            << job.budget.evaluations << " evaluations each, " << evaluator.threads_used()
-            << " thread(s)\n";
 
   g_stop = false;
   auto previous = std::signal(SIGINT, on_sigint);
   ProgressPrinter progress;
-  json completed = checkpoint.value("completed", json::array());
-  const int runs = static_cast<int>(job.optimizers.size() * job.seeds.size());
-  int run_no = 0;
-  bool interrupted = false;
-  const std::string t_start = checkpoint.value("started_utc", results::utc_now_iso8601());
-  for (const jobs::OptimizerSpec& os : job.optimizers) {
-    for (std::uint64_t seed : job.seeds) {
-      ++run_no;
-      tuner::OptimizerSpec spec;
-      spec.type = os.type;
-      spec.label = os.name;
-      spec.options = os.options;
-      bool done_before = false;
-      for (const auto& c : completed)
-        if (c.value("optimizer", std::string()) == spec.display_name() &&
-            c.value("seed", std::uint64_t{0}) == seed)
-          done_before = true;
-      if (done_before) continue;
-      tuner::RunControl ctl;
-      ctl.stop = &g_stop;
-      const json& current = checkpoint.contains("current") ? checkpoint["current"] : json();
-      if (current.is_object() && current.value("optimizer", std::string()) == spec.display_name() &&
-          current.value("seed", std::uint64_t{0}) == seed)
-        ctl.resume_from = current;
-      ctl.on_checkpoint = [&](const json& c) {
-        json cp = {
-            {"job_hash", hash}, {"started_utc", t_start}, {"completed", completed}, {"current", c}};
-        write_file_atomically((folder / "checkpoint.json").string(), cp.dump() + "\n");
-      };
-      ctl.on_progress = [&](const tuner::Progress& p) { progress.update(p, run_no, runs); };
-      // The seed is the run index: scenario draws and optimizer streams are keyed by it.
-      tuner::RunResult r =
-          tuner::run_tuning(evaluator, spec, seed, seed, job.budget.evaluations, ctl);
-      progress.finish_line();
-      if (r.interrupted) {
-        interrupted = true;
-        break;
-      }
-      completed.push_back(run_record_json(r));
-      write_file_atomically(
-          (folder / "checkpoint.json").string(),
-          json{{"job_hash", hash}, {"started_utc", t_start}, {"completed", completed}}.dump() +
-              "\n");
-    }
-    if (interrupted) break;
+  CampaignControl control;
+  control.stop = &g_stop;
+  control.command = opt.command;
+  control.on_start = [&](const tuner::Evaluator& evaluator) {
+    std::cerr << "tuner: " << pj.problem.controller_type << ", " << evaluator.bounds().dimension()
+              << " tuned parameters, " << pj.problem.scenarios.size() << " tuning + "
+              << pj.problem.validation.size() << " held-out scenarios, " << job.optimizers.size()
+              << " optimizer(s) x " << job.seeds.size() << " seed(s), budget "
+              << job.budget.evaluations << " evaluations each, " << evaluator.threads_used()
+              << " thread(s)\n";
+  };
+  control.on_progress = [&](const tuner::Progress& p, int run, int runs) {
+    progress.update(p, run, runs);
+  };
+  control.on_run_end = [&] { progress.finish_line(); };
+  CampaignOutcome outcome;
+  try {
+    outcome = run_campaign(pj, folder, control);
+  } catch (...) {
+    std::signal(SIGINT, previous);
+    throw;
   }
   std::signal(SIGINT, previous);
-  if (interrupted) {
+  if (outcome.interrupted) {
     std::cerr << "tuner: interrupted; the run folder keeps a checkpoint. Resume with:\n  tuner run "
               << opt.job_path << " --resume " << folder.string() << "\n";
     return 130;
   }
-  OutputContext ctx{folder,  given,     resolved,  hash,    job,
-                    problem, evaluator, completed, t_start, opt.command};
-  const json summary = write_outputs(ctx);
+  const json& completed = outcome.completed;
   if (opt.json_output) {
-    std::cout << summary.dump(2) << "\n";
+    std::cout << outcome.summary.dump(2) << "\n";
   } else {
     std::cout << "run folder: " << folder.string() << "\n";
     std::cout << std::left << std::setw(22) << "optimizer" << std::setw(8) << "seed"
