@@ -110,7 +110,11 @@ void expect_same_run(const RunResult& a, const RunResult& b) {
   for (int i = 0; i < a.best_x.size(); ++i) EXPECT_EQ(a.best_x(i), b.best_x(i));
   EXPECT_EQ(a.tuning_cost, b.tuning_cost);
   EXPECT_EQ(a.validation_cost, b.validation_cost);
+  EXPECT_EQ(a.stats.candidates, b.stats.candidates);
   EXPECT_EQ(a.stats.rollouts, b.stats.rollouts);
+  EXPECT_EQ(a.stats.rollouts_stopped_early, b.stats.rollouts_stopped_early);
+  EXPECT_EQ(a.stats.simulated_seconds, b.stats.simulated_seconds);  // exact
+  EXPECT_EQ(a.stats.simulated_seconds_saved, b.stats.simulated_seconds_saved);
 }
 
 TEST(Campaign, BitIdenticalWhateverTheThreadCount) {

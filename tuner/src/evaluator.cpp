@@ -168,6 +168,7 @@ void Evaluator::evaluate(const Eigen::MatrixXd& X, std::uint64_t run, std::uint6
   const TuningProblem& pb = *problem_;
   const int n = static_cast<int>(X.cols());
   const int ns = static_cast<int>(pb.scenarios.size());
+  batch_stats_ = {};
   std::vector<controllers::Params> params(static_cast<size_t>(n));
   for (int i = 0; i < n; ++i) params[static_cast<size_t>(i)] = params_for(X.col(i));
   std::vector<Scenario> draws;
@@ -200,15 +201,18 @@ void Evaluator::evaluate(const Eigen::MatrixXd& X, std::uint64_t run, std::uint6
               ? std::span<const double>()
               : std::span<const double>(reference_values_[static_cast<size_t>(s)]);
       per[static_cast<size_t>(s)] = scenario_cost(pb.objective, r, ref, pb.simulation.duration);
-      ++stats_.rollouts;
-      stats_.simulated_seconds += r.stop_time;
-      if (!r.completed()) {
-        ++stats_.rollouts_stopped_early;
-        stats_.simulated_seconds_saved += std::max(0.0, pb.simulation.duration - r.stop_time);
+      for (EvaluationStats* st : {&stats_, &batch_stats_}) {
+        ++st->rollouts;
+        st->simulated_seconds += r.stop_time;
+        if (!r.completed()) {
+          ++st->rollouts_stopped_early;
+          st->simulated_seconds_saved += std::max(0.0, pb.simulation.duration - r.stop_time);
+        }
       }
     }
     (*costs)(i) = aggregate_costs(pb.objective, per);
     ++stats_.candidates;
+    ++batch_stats_.candidates;
   }
 }
 

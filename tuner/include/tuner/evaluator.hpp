@@ -116,6 +116,9 @@ class Evaluator {
                               std::vector<RbfFitSummary>* summaries);
 
   const EvaluationStats& stats() const { return stats_; }
+  /// The work of the last evaluate() call alone, summed from zero in candidate-scenario order
+  /// (so a run adding these per batch gets the same sums whether or not it was resumed).
+  const EvaluationStats& last_batch_stats() const { return batch_stats_; }
   /// Reference controller values r_i,s (terms x scenarios), empty when not normalising.
   const std::vector<std::vector<double>>& reference_values() const { return reference_values_; }
 
@@ -130,6 +133,7 @@ class Evaluator {
   int threads_requested_ = 0, threads_used_ = 1;
   std::vector<std::vector<double>> reference_values_;
   EvaluationStats stats_{};
+  EvaluationStats batch_stats_{};
   std::unique_ptr<Impl> impl_;
 };
 
