@@ -12,6 +12,7 @@ PACKAGES=(
   libvalijson-dev
   clang-14 libclang-rt-14-dev
   chromium
+  curl
 )
 
 missing=()

@@ -36,10 +36,13 @@ for k, v in enumerate(variants):
 PY
 NJOBS=4
 
-# References: uninterrupted runs.
-for k in $(seq 0 $((NJOBS - 1))); do
-  "$TUNER" run "$tmp/job$k.json" --out "$tmp/ref" --json > "$tmp/ref$k.json" 2>/dev/null
-done
+# References: uninterrupted runs (in the background, while the crash loop runs).
+(
+  for k in $(seq 0 $((NJOBS - 1))); do
+    "$TUNER" run "$tmp/job$k.json" --out "$tmp/ref" --json > "$tmp/ref$k.json" 2>/dev/null
+  done
+) &
+REF_PID=$!
 
 declare -A ID
 submit() {  # submit K: POST job K with key crash-K; records its id once accepted
@@ -100,6 +103,7 @@ attempts = sum(r[2] for r in rows)
 assert attempts > n, "no job was interrupted: %s" % rows
 print("jobs", n, "attempts", attempts, [r[2] for r in rows])
 PY
+wait "$REF_PID"
 for k in $(seq 0 $((NJOBS - 1))); do
   ref=$(json_get 'j["run_folder"]' < "$tmp/ref$k.json")
   "$PY" "$SRC/tests/cli/result_numbers.py" "$tmp/data/jobs/${ID[$k]}/result.json" "$ref/result.json"
