@@ -7,13 +7,7 @@
 set -euo pipefail
 TUNER=$1
 SRC=$2
-tmp=$(mktemp -d)
-. "$SRC/tests/cli/serve_lib.bash"
-cleanup() {
-  [ -n "${SERVER_PID:-}" ] && kill -9 "$SERVER_PID" 2>/dev/null || true
-  rm -rf "$tmp"
-}
-trap cleanup EXIT
+. "$SRC/tests/cli/serve_lib.bash"  # sets tmp; on exit kills the server, removes tmp
 JOB=$SRC/tests/cli/serve_job.json
 passed=0
 ok() { passed=$((passed + 1)); echo "ok: $1 (${SECONDS}s)"; }
@@ -55,8 +49,10 @@ api GET "/jobs/$id/report" | grep -c "<svg" >/dev/null
 ok "gains (json = tuner export, ros2, header, csv), report"
 
 # 2. Idempotency: the same key returns the first job; a different body with it is a conflict.
-a=$(api POST /jobs -H 'Idempotency-Key: key-1' --data-binary "@$JOB")
-b=$(api POST /jobs -H 'Idempotency-Key: key-1' --data-binary "@$JOB")
+# (A job too long to finish during the test: it is cancelled afterwards.)
+"$PY" -c 'import json,sys; j=json.load(open(sys.argv[1])); j["budget"]["evaluations"]=1000000; print(json.dumps(j))' "$JOB" > "$tmp/long.json"
+a=$(api POST /jobs -H 'Idempotency-Key: key-1' --data-binary "@$tmp/long.json")
+b=$(api POST /jobs -H 'Idempotency-Key: key-1' --data-binary "@$tmp/long.json")
 test "$(status_of "$a")" = 202
 test "$(status_of "$b")" = 200
 ida=$(body_of "$a" | json_get 'j["id"]')
@@ -96,7 +92,6 @@ test "$(status_of "$(api GET /jobs/0123456789abcdef0123456789abcdef)")" = 404
 ok "invalid jobs give the pointer errors of tuner validate ($(echo "$bad_jobs" | wc -l) bad jobs)"
 
 # 4. Cancel: a long job while RUNNING, a second one while QUEUED behind it.
-"$PY" -c 'import json,sys; j=json.load(open(sys.argv[1])); j["budget"]["evaluations"]=1000000; print(json.dumps(j))' "$JOB" > "$tmp/long.json"
 long=$(api POST /jobs --data-binary "@$tmp/long.json" | head -n -1 | json_get 'j["id"]')
 queued=$(api POST /jobs --data-binary "@$tmp/long.json" | head -n -1 | json_get 'j["id"]')
 wait_state "$long" RUNNING 60

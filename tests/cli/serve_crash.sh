@@ -8,13 +8,7 @@
 set -euo pipefail
 TUNER=$1
 SRC=$2
-tmp=$(mktemp -d)
-. "$SRC/tests/cli/serve_lib.bash"
-cleanup() {
-  [ -n "${SERVER_PID:-}" ] && kill -9 "$SERVER_PID" 2>/dev/null || true
-  rm -rf "$tmp"
-}
-trap cleanup EXIT
+. "$SRC/tests/cli/serve_lib.bash"  # sets tmp; on exit kills the server, removes tmp
 seed=${SERVE_CRASH_SEED:-$$}
 RANDOM=$seed
 echo "random seed $seed"

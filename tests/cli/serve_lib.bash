@@ -1,5 +1,12 @@
 # Helpers of the `tuner serve` whole-program tests (sourced; not a test itself).
-# Needs TUNER (the binary) and tmp (a scratch folder).
+# Needs TUNER (the binary). Makes the scratch folder $tmp; on exit, kills a server still
+# running ($SERVER_PID) and removes $tmp.
+tmp=$(mktemp -d)
+cleanup() {
+  [ -n "${SERVER_PID:-}" ] && kill -9 "$SERVER_PID" 2>/dev/null || true
+  rm -rf "$tmp"
+}
+trap cleanup EXIT
 
 # The interpreter itself, not a version-manager shim (a pyenv shim costs ~1 s per start on a
 # loaded machine).

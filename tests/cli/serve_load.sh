@@ -7,13 +7,7 @@
 set -euo pipefail
 TUNER=$1
 SRC=$2
-tmp=$(mktemp -d)
-. "$SRC/tests/cli/serve_lib.bash"
-cleanup() {
-  [ -n "${SERVER_PID:-}" ] && kill -9 "$SERVER_PID" 2>/dev/null || true
-  rm -rf "$tmp"
-}
-trap cleanup EXIT
+. "$SRC/tests/cli/serve_lib.bash"  # sets tmp; on exit kills the server, removes tmp
 
 start_server "$tmp/server.log" --db "$tmp/jobs.db" --data "$tmp/data" --workers 0
 "$PY" - "$BASE" "$SRC/tests/cli/serve_job.json" "$tmp/ids.json" <<'PY'

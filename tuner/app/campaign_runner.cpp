@@ -77,8 +77,10 @@ CampaignOutcome run_campaign(const PreparedJob& pj, const fs::path& folder,
           current.value("seed", std::uint64_t{0}) == seed)
         ctl.resume_from = current;
       ctl.on_checkpoint = [&](const json& c) {
-        json cp = {
-            {"job_hash", pj.hash}, {"started_utc", t_start}, {"completed", completed}, {"current", c}};
+        json cp = {{"job_hash", pj.hash},
+                   {"started_utc", t_start},
+                   {"completed", completed},
+                   {"current", c}};
         write_file_atomically(cp_path.string(), cp.dump() + "\n");
       };
       if (control.on_progress)
@@ -99,8 +101,8 @@ CampaignOutcome run_campaign(const PreparedJob& pj, const fs::path& folder,
               "\n");
     }
   }
-  OutputContext ctx{folder,      pj.given,  pj.resolved, pj.hash, job,
-                    pj.problem,  evaluator, completed,   t_start, control.command};
+  OutputContext ctx{folder,     pj.given,  pj.resolved, pj.hash, job,
+                    pj.problem, evaluator, completed,   t_start, control.command};
   out.summary = write_outputs(ctx);
   out.completed = completed;
   return out;

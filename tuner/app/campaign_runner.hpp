@@ -62,10 +62,10 @@ struct CampaignControl {
 };
 
 struct CampaignOutcome {
-  bool interrupted = false;    ///< stopped by the stop flag; checkpoint.json allows resuming
-  bool resumed = false;        ///< started from an existing checkpoint.json
-  nlohmann::json completed;    ///< run_record_json() of every finished run
-  nlohmann::json summary;      ///< write_outputs() summary (null when interrupted)
+  bool interrupted = false;  ///< stopped by the stop flag; checkpoint.json allows resuming
+  bool resumed = false;      ///< started from an existing checkpoint.json
+  nlohmann::json completed;  ///< run_record_json() of every finished run
+  nlohmann::json summary;    ///< write_outputs() summary (null when interrupted)
 };
 
 /// Runs, or continues from folder/checkpoint.json, the campaign of `job` in `folder` (which

@@ -93,13 +93,14 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 256));
   serve_cmd->add_option("--token", serve.token,
                         "Bearer token required on every request (default: $TUNER_TOKEN)");
-  serve_cmd->add_option("--job-threads", serve.job_threads,
-                        "Evaluator threads per job (0 = the job's threads field)")
+  serve_cmd
+      ->add_option("--job-threads", serve.job_threads,
+                   "Evaluator threads per job (0 = the job's threads field)")
       ->check(CLI::NonNegativeNumber);
   serve_cmd->add_option("--max-body", serve.max_body_bytes, "Largest request body, bytes")
       ->check(CLI::PositiveNumber);
-  serve_cmd->add_option("--timeout", serve.request_timeout_s,
-                        "Read / write timeout of a request, s")
+  serve_cmd
+      ->add_option("--timeout", serve.request_timeout_s, "Read / write timeout of a request, s")
       ->check(CLI::PositiveNumber);
   serve_cmd->add_option("--lease", serve.lease_s, "Worker lease, s (renewed every second)")
       ->check(CLI::Range(2.0, 86400.0));

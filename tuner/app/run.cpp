@@ -16,8 +16,8 @@
 #include <iostream>
 #include <sstream>
 
-#include "cli_common.hpp"
 #include "campaign_runner.hpp"
+#include "cli_common.hpp"
 #include "outputs.hpp"
 
 namespace tuner_cli {

@@ -9,8 +9,8 @@
 
 #include <algorithm>
 #include <atomic>
-#include <cmath>
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <csignal>
 #include <filesystem>
@@ -289,8 +289,7 @@ class Service {
             a->stop = true;
           }
         } catch (const std::exception& e) {
-          std::cerr << "tuner serve: heartbeat of job " << a->id << " failed: " << e.what()
-                    << "\n";
+          std::cerr << "tuner serve: heartbeat of job " << a->id << " failed: " << e.what() << "\n";
         }
       }
       std::unique_lock<std::mutex> lock(work_mu_);
@@ -386,38 +385,37 @@ void add_routes(httplib::Server& svr, Service& svc) {
                        {"jobs", counts}});
           }));
 
-  svr.Post("/jobs", guarded([&](const httplib::Request& req, httplib::Response& res) {
-             const std::string key = req.get_header_value("Idempotency-Key");
-             if (key.size() > 200 ||
-                 std::any_of(key.begin(), key.end(), [](char c) { return c < 0x21 || c > 0x7e; }))
-               return send_error(res, 400,
-                                 "Idempotency-Key: at most 200 printable ASCII characters "
-                                 "without spaces");
-             json given;
-             PreparedJob pj;
-             try {
-               given = jobs::parse_json_text(req.body, "request body");
-               pj = prepare_job(given, "request body");
-             } catch (const jobs::JobError& e) {
-               return send_error(res, 400, "invalid job", {{"issues", issues_json(e.issues())}});
-             } catch (const std::exception& e) {
-               return send_error(res, 400, "invalid job",
-                                 {{"issues", issues_json({{"", e.what()}})}});
-             }
-             const std::string canonical = given.dump();
-             JobStore::Submitted s;
-             try {
-               s = svc.store().submit(random_hex(16), pj.job.name, canonical, key,
-                                      fnv1a_hex(canonical));
-             } catch (const IdempotencyConflict& e) {
-               return send_error(res, 409, e.what());
-             }
-             if (s.created) svc.wake_workers();
-             json body = job_json(svc, s.row, false);
-             body["created"] = s.created;
-             res.set_header("Location", "/jobs/" + s.row.id);
-             send_json(res, s.created ? 202 : 200, body);
-           }));
+  svr.Post(
+      "/jobs", guarded([&](const httplib::Request& req, httplib::Response& res) {
+        const std::string key = req.get_header_value("Idempotency-Key");
+        if (key.size() > 200 ||
+            std::any_of(key.begin(), key.end(), [](char c) { return c < 0x21 || c > 0x7e; }))
+          return send_error(res, 400,
+                            "Idempotency-Key: at most 200 printable ASCII characters "
+                            "without spaces");
+        json given;
+        PreparedJob pj;
+        try {
+          given = jobs::parse_json_text(req.body, "request body");
+          pj = prepare_job(given, "request body");
+        } catch (const jobs::JobError& e) {
+          return send_error(res, 400, "invalid job", {{"issues", issues_json(e.issues())}});
+        } catch (const std::exception& e) {
+          return send_error(res, 400, "invalid job", {{"issues", issues_json({{"", e.what()}})}});
+        }
+        const std::string canonical = given.dump();
+        JobStore::Submitted s;
+        try {
+          s = svc.store().submit(random_hex(16), pj.job.name, canonical, key, fnv1a_hex(canonical));
+        } catch (const IdempotencyConflict& e) {
+          return send_error(res, 409, e.what());
+        }
+        if (s.created) svc.wake_workers();
+        json body = job_json(svc, s.row, false);
+        body["created"] = s.created;
+        res.set_header("Location", "/jobs/" + s.row.id);
+        send_json(res, s.created ? 202 : 200, body);
+      }));
 
   svr.Get("/jobs", guarded([&](const httplib::Request& req, httplib::Response& res) {
             std::optional<JobState> state;
@@ -460,40 +458,39 @@ void add_routes(httplib::Server& svr, Service& svc) {
                             "application/json");
           }));
 
-  svr.Get(R"(/jobs/([^/]+)/gains)",
-          guarded([&](const httplib::Request& req, httplib::Response& res) {
-            std::optional<JobRow> row = finished_job(svc, req, res);
-            if (!row) return;
-            const std::string name =
-                req.has_param("format") ? req.get_param_value("format") : std::string("json");
-            results::GainFormat fmt;
-            try {
-              fmt = results::gain_format_from_string(name);
-            } catch (const std::invalid_argument& e) {
-              return send_error(res, 400, std::string("format: ") + e.what());
-            }
-            const fs::path folder = svc.job_folder(row->id);
-            const json record = json::parse(results::read_file(folder / "result.json"));
-            const results::GainSet gains =
-                results::gain_set_from_record(record, "", std::nullopt, folder.string());
-            static const std::map<results::GainFormat, const char*> types = {
-                {results::GainFormat::kJson, "application/json"},
-                {results::GainFormat::kRos2, "application/yaml"},
-                {results::GainFormat::kHeader, "text/x-c"},
-                {results::GainFormat::kCsv, "text/csv"}};
-            res.set_content(results::render_gains(gains, fmt, ros_node_name(row->name)),
-                            types.at(fmt));
-          }));
+  svr.Get(
+      R"(/jobs/([^/]+)/gains)", guarded([&](const httplib::Request& req, httplib::Response& res) {
+        std::optional<JobRow> row = finished_job(svc, req, res);
+        if (!row) return;
+        const std::string name =
+            req.has_param("format") ? req.get_param_value("format") : std::string("json");
+        results::GainFormat fmt;
+        try {
+          fmt = results::gain_format_from_string(name);
+        } catch (const std::invalid_argument& e) {
+          return send_error(res, 400, std::string("format: ") + e.what());
+        }
+        const fs::path folder = svc.job_folder(row->id);
+        const json record = json::parse(results::read_file(folder / "result.json"));
+        const results::GainSet gains =
+            results::gain_set_from_record(record, "", std::nullopt, folder.string());
+        static const std::map<results::GainFormat, const char*> types = {
+            {results::GainFormat::kJson, "application/json"},
+            {results::GainFormat::kRos2, "application/yaml"},
+            {results::GainFormat::kHeader, "text/x-c"},
+            {results::GainFormat::kCsv, "text/csv"}};
+        res.set_content(results::render_gains(gains, fmt, ros_node_name(row->name)), types.at(fmt));
+      }));
 
-  svr.Get(R"(/jobs/([^/]+)/report)",
-          guarded([&](const httplib::Request& req, httplib::Response& res) {
-            std::optional<JobRow> row = finished_job(svc, req, res);
-            if (!row) return;
-            const fs::path report = svc.job_folder(row->id) / "report.html";
-            if (!fs::exists(report))
-              return send_error(res, 404, "job " + row->id + " has no report (outputs.report false)");
-            res.set_content(results::read_file(report), "text/html; charset=utf-8");
-          }));
+  svr.Get(
+      R"(/jobs/([^/]+)/report)", guarded([&](const httplib::Request& req, httplib::Response& res) {
+        std::optional<JobRow> row = finished_job(svc, req, res);
+        if (!row) return;
+        const fs::path report = svc.job_folder(row->id) / "report.html";
+        if (!fs::exists(report))
+          return send_error(res, 404, "job " + row->id + " has no report (outputs.report false)");
+        res.set_content(results::read_file(report), "text/html; charset=utf-8");
+      }));
 
   svr.Delete(R"(/jobs/([^/]+))", guarded([&](const httplib::Request& req, httplib::Response& res) {
                const std::string id = req.matches[1];
@@ -508,10 +505,10 @@ void add_routes(httplib::Server& svr, Service& svc) {
                    svc.request_stop(id);
                    return send_json(res, 202, job_json(svc, after, false));
                  case JobStore::CancelOutcome::kAlreadyFinished:
-                   return send_error(res, 409,
-                                     std::string("job ") + id + " already ended " +
-                                         to_string(after.state),
-                                     {{"state", to_string(after.state)}});
+                   return send_error(
+                       res, 409,
+                       std::string("job ") + id + " already ended " + to_string(after.state),
+                       {{"state", to_string(after.state)}});
                }
              }));
 }
@@ -550,8 +547,8 @@ int run_serve(const ServeOptions& o) {
   }
   const int lock_fd = lock_database(o.db_path);
   if (lock_fd < 0) {
-    std::cerr << "tuner serve: --db " << o.db_path
-              << ": another tuner serve uses this database (" << o.db_path << ".lock is held)\n";
+    std::cerr << "tuner serve: --db " << o.db_path << ": another tuner serve uses this database ("
+              << o.db_path << ".lock is held)\n";
     return 2;
   }
   fs::create_directories(data_dir / "jobs");
@@ -614,12 +611,13 @@ int run_serve(const ServeOptions& o) {
   svc.start_workers();
   std::thread http([&] { svr.listen_after_bind(); });
   std::cerr << "tuner serve: listening on http://" << o.host << ":" << port << " (" << o.workers
-            << " worker(s), database " << o.db_path << ", run folders " << data_dir.string()
-            << ")" << std::endl;
+            << " worker(s), database " << o.db_path << ", run folders " << data_dir.string() << ")"
+            << std::endl;
 
   int sig = 0;
   sigwait(&signals, &sig);
-  std::cerr << "tuner serve: stopping (signal " << sig << "); running jobs keep their checkpoints\n";
+  std::cerr << "tuner serve: stopping (signal " << sig
+            << "); running jobs keep their checkpoints\n";
   svr.stop();
   http.join();
   svc.shutdown();

@@ -10,13 +10,13 @@
 namespace tuner_cli {
 
 struct ServeOptions {
-  std::string db_path;          ///< SQLite file (created when missing)
-  std::string data_dir;         ///< run folders; default: "<db without extension>-runs"
+  std::string db_path;   ///< SQLite file (created when missing)
+  std::string data_dir;  ///< run folders; default: "<db without extension>-runs"
   std::string host = "127.0.0.1";
-  int port = 8080;              ///< 0 = any free port (printed on stderr)
-  int workers = 1;              ///< job threads; 0 = accept jobs but run none
-  int job_threads = 0;          ///< evaluator threads per job; 0 = the job's `threads`
-  std::string token;            ///< bearer token; required for a non-loopback host
+  int port = 8080;      ///< 0 = any free port (printed on stderr)
+  int workers = 1;      ///< job threads; 0 = accept jobs but run none
+  int job_threads = 0;  ///< evaluator threads per job; 0 = the job's `threads`
+  std::string token;    ///< bearer token; required for a non-loopback host
   std::size_t max_body_bytes = 1 << 20;
   double request_timeout_s = 10.0;  ///< read and write timeout of a request
   double lease_s = 30.0;            ///< worker lease; renewed every heartbeat_s

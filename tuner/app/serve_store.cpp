@@ -2,6 +2,7 @@
 #include "serve_store.hpp"
 
 #include <SQLiteCpp/SQLiteCpp.h>
+#include <SQLiteCpp/VariadicBind.h>
 
 #include <chrono>
 
@@ -11,8 +12,7 @@ namespace tuner_cli {
 namespace {
 
 double unix_now() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
 constexpr const char* kColumns =
@@ -41,6 +41,14 @@ JobRow row_from(SQLite::Statement& q) {
   r.lease_expires = q.getColumn(14).getDouble();
   r.progress_json = q.getColumn(15).getString();
   return r;
+}
+
+// Runs one statement with its parameters bound in order; returns the rows changed.
+template <typename... Args>
+int run(SQLite::Database& db, const char* sql, const Args&... args) {
+  SQLite::Statement q(db, sql);
+  SQLite::bind(q, args...);
+  return q.exec();
 }
 
 std::optional<JobRow> select_one(SQLite::Database& db, const std::string& id) {
@@ -135,18 +143,11 @@ JobStore::Submitted JobStore::submit(const std::string& id, const std::string& n
     }
   }
   const std::string now = results::utc_now_iso8601();
-  SQLite::Statement ins(*db_,
-                        "INSERT INTO jobs (id, name, state, job_json, idempotency_key, "
-                        "request_hash, submitted_utc, updated_utc) VALUES (?, ?, 'QUEUED', ?, ?, "
-                        "?, ?, ?)");
-  ins.bind(1, id);
-  ins.bind(2, name);
-  ins.bind(3, job_json);
-  ins.bind(4, key);
-  ins.bind(5, request_hash);
-  ins.bind(6, now);
-  ins.bind(7, now);
-  ins.exec();
+  run(*db_,
+      "INSERT INTO jobs (id, name, state, job_json, idempotency_key, "
+      "request_hash, submitted_utc, updated_utc) VALUES (?, ?, 'QUEUED', ?, ?, "
+      "?, ?, ?)",
+      id, name, job_json, key, request_hash, now, now);
   Submitted s{*select_one(*db_, id), true};
   t.commit();
   return s;
@@ -187,14 +188,11 @@ std::optional<JobRow> JobStore::claim(const std::string& owner, double lease_s) 
   const double now = unix_now();
   const std::string now_utc = results::utc_now_iso8601();
   {  // A cancelled job whose worker died is not run again.
-    SQLite::Statement c(*db_,
-                        "UPDATE jobs SET state = 'CANCELLED', finished_utc = ?, updated_utc = ?, "
-                        "lease_owner = '' WHERE state = 'RUNNING' AND cancel_requested = 1 AND "
-                        "lease_expires < ?");
-    c.bind(1, now_utc);
-    c.bind(2, now_utc);
-    c.bind(3, now);
-    c.exec();
+    run(*db_,
+        "UPDATE jobs SET state = 'CANCELLED', finished_utc = ?, updated_utc = ?, "
+        "lease_owner = '' WHERE state = 'RUNNING' AND cancel_requested = 1 AND "
+        "lease_expires < ?",
+        now_utc, now_utc, now);
   }
   SQLite::Statement q(*db_,
                       "SELECT id FROM jobs WHERE state = 'QUEUED' OR (state = 'RUNNING' AND "
@@ -206,16 +204,11 @@ std::optional<JobRow> JobStore::claim(const std::string& owner, double lease_s) 
   }
   const std::string id = q.getColumn(0).getString();
   q.reset();
-  SQLite::Statement u(*db_,
-                      "UPDATE jobs SET state = 'RUNNING', lease_owner = ?, lease_expires = ?, "
-                      "attempts = attempts + 1, updated_utc = ?, started_utc = CASE WHEN "
-                      "started_utc = '' THEN ? ELSE started_utc END WHERE id = ?");
-  u.bind(1, owner);
-  u.bind(2, now + lease_s);
-  u.bind(3, now_utc);
-  u.bind(4, now_utc);
-  u.bind(5, id);
-  u.exec();
+  run(*db_,
+      "UPDATE jobs SET state = 'RUNNING', lease_owner = ?, lease_expires = ?, "
+      "attempts = attempts + 1, updated_utc = ?, started_utc = CASE WHEN "
+      "started_utc = '' THEN ? ELSE started_utc END WHERE id = ?",
+      owner, now + lease_s, now_utc, now_utc, id);
   std::optional<JobRow> row = select_one(*db_, id);
   t.commit();
   return row;
@@ -225,16 +218,11 @@ JobStore::Heartbeat JobStore::heartbeat(const std::string& id, const std::string
                                         double lease_s, const std::string& progress_json) {
   std::lock_guard<std::mutex> lock(mutex_);
   SQLite::Transaction t(*db_, SQLite::TransactionBehavior::IMMEDIATE);
-  SQLite::Statement u(*db_,
-                      "UPDATE jobs SET lease_expires = ?, progress_json = ?, updated_utc = ? "
-                      "WHERE id = ? AND state = 'RUNNING' AND lease_owner = ?");
-  u.bind(1, unix_now() + lease_s);
-  u.bind(2, progress_json);
-  u.bind(3, results::utc_now_iso8601());
-  u.bind(4, id);
-  u.bind(5, owner);
   Heartbeat hb;
-  hb.owned = u.exec() == 1;
+  hb.owned = run(*db_,
+                 "UPDATE jobs SET lease_expires = ?, progress_json = ?, updated_utc = ? "
+                 "WHERE id = ? AND state = 'RUNNING' AND lease_owner = ?",
+                 unix_now() + lease_s, progress_json, results::utc_now_iso8601(), id, owner) == 1;
   if (hb.owned) {
     SQLite::Statement q(*db_, "SELECT cancel_requested FROM jobs WHERE id = ?");
     q.bind(1, id);
@@ -249,20 +237,13 @@ bool JobStore::finish(const std::string& id, const std::string& owner, JobState 
   std::lock_guard<std::mutex> lock(mutex_);
   SQLite::Transaction t(*db_, SQLite::TransactionBehavior::IMMEDIATE);
   const std::string now = results::utc_now_iso8601();
-  SQLite::Statement u(*db_,
-                      "UPDATE jobs SET state = ?, error = ?, finished_utc = ?, updated_utc = ?, "
-                      "lease_owner = '', lease_expires = 0, progress_json = CASE WHEN ? = '' "
-                      "THEN progress_json ELSE ? END WHERE id = ? AND state = 'RUNNING' AND "
-                      "lease_owner = ?");
-  u.bind(1, to_string(state));
-  u.bind(2, error);
-  u.bind(3, now);
-  u.bind(4, now);
-  u.bind(5, progress_json);
-  u.bind(6, progress_json);
-  u.bind(7, id);
-  u.bind(8, owner);
-  const bool ok = u.exec() == 1;
+  const bool ok =
+      run(*db_,
+          "UPDATE jobs SET state = ?, error = ?, finished_utc = ?, updated_utc = ?, "
+          "lease_owner = '', lease_expires = 0, progress_json = CASE WHEN ? = '' "
+          "THEN progress_json ELSE ? END WHERE id = ? AND state = 'RUNNING' AND "
+          "lease_owner = ?",
+          to_string(state), error, now, now, progress_json, progress_json, id, owner) == 1;
   t.commit();
   return ok;
 }
@@ -270,13 +251,10 @@ bool JobStore::finish(const std::string& id, const std::string& owner, JobState 
 void JobStore::release(const std::string& id, const std::string& owner) {
   std::lock_guard<std::mutex> lock(mutex_);
   SQLite::Transaction t(*db_, SQLite::TransactionBehavior::IMMEDIATE);
-  SQLite::Statement u(*db_,
-                      "UPDATE jobs SET lease_expires = 0, updated_utc = ? WHERE id = ? AND "
-                      "state = 'RUNNING' AND lease_owner = ?");
-  u.bind(1, results::utc_now_iso8601());
-  u.bind(2, id);
-  u.bind(3, owner);
-  u.exec();
+  run(*db_,
+      "UPDATE jobs SET lease_expires = 0, updated_utc = ? WHERE id = ? AND "
+      "state = 'RUNNING' AND lease_owner = ?",
+      results::utc_now_iso8601(), id, owner);
   t.commit();
 }
 
@@ -296,20 +274,13 @@ JobStore::CancelOutcome JobStore::cancel(const std::string& id, JobRow* row_afte
   CancelOutcome out = CancelOutcome::kAlreadyFinished;
   const std::string now = results::utc_now_iso8601();
   if (row->state == JobState::kQueued) {
-    SQLite::Statement u(*db_,
-                        "UPDATE jobs SET state = 'CANCELLED', cancel_requested = 1, "
-                        "finished_utc = ?, updated_utc = ? WHERE id = ?");
-    u.bind(1, now);
-    u.bind(2, now);
-    u.bind(3, id);
-    u.exec();
+    run(*db_,
+        "UPDATE jobs SET state = 'CANCELLED', cancel_requested = 1, "
+        "finished_utc = ?, updated_utc = ? WHERE id = ?",
+        now, now, id);
     out = CancelOutcome::kCancelled;
   } else if (row->state == JobState::kRunning) {
-    SQLite::Statement u(*db_,
-                        "UPDATE jobs SET cancel_requested = 1, updated_utc = ? WHERE id = ?");
-    u.bind(1, now);
-    u.bind(2, id);
-    u.exec();
+    run(*db_, "UPDATE jobs SET cancel_requested = 1, updated_utc = ? WHERE id = ?", now, id);
     out = CancelOutcome::kRequested;
   }
   if (row_after) *row_after = *select_one(*db_, id);
