@@ -138,6 +138,11 @@ set -e
 test "$code" -eq 2
 grep -q "non-loopback address without --token" "$tmp/open.log"
 test ! -e "$tmp/open.db"
+set +e
+"$TUNER" serve --db "$tmp/open.db" --host 127.example.com --port 0 2> "$tmp/open.log"
+code=$?
+set -e
+test "$code" -eq 2
 start_server "$tmp/secure.log" --db "$tmp/secure.db" --workers 0 --token s3cret --max-body 4096
 test "$(status_of "$(api GET /health)")" = 401
 test "$(status_of "$(api GET /health -H 'Authorization: Bearer wrong')")" = 401

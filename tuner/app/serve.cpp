@@ -3,8 +3,11 @@
 // a heartbeat thread renews leases, publishes progress and forwards cancellations.
 #include "serve.hpp"
 
+#include <arpa/inet.h>
 #include <fcntl.h>
+#include <netinet/in.h>
 #include <sys/file.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -39,7 +42,11 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 bool is_loopback_host(const std::string& host) {
-  return host == "localhost" || host == "::1" || host == "[::1]" || host.rfind("127.", 0) == 0;
+  if (host == "localhost") return true;
+  in_addr v4{};
+  if (::inet_pton(AF_INET, host.c_str(), &v4) == 1) return (ntohl(v4.s_addr) >> 24) == 127;
+  in6_addr v6{};
+  return ::inet_pton(AF_INET6, host.c_str(), &v6) == 1 && IN6_IS_ADDR_LOOPBACK(&v6);
 }
 
 namespace {
@@ -597,6 +604,14 @@ int run_serve(const ServeOptions& o) {
   });
   add_routes(svr, svc);
 
+  // cpp-httplib listens with a backlog of 5 (compiled into Debian's library): a burst of
+  // clients would be reset. Keep the socket to listen again with a deeper queue after binding.
+  int listen_fd = -1;
+  svr.set_socket_options([&listen_fd](int fd) {
+    const int yes = 1;
+    ::setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+    listen_fd = fd;
+  });
   int port = o.port;
   if (port == 0) {
     port = svr.bind_to_any_port(o.host);
@@ -608,6 +623,7 @@ int run_serve(const ServeOptions& o) {
     std::cerr << "tuner serve: cannot bind " << o.host << ":" << port << "\n";
     return 1;
   }
+  if (listen_fd >= 0) ::listen(listen_fd, 1024);
   svc.start_workers();
   std::thread http([&] { svr.listen_after_bind(); });
   std::cerr << "tuner serve: listening on http://" << o.host << ":" << port << " (" << o.workers

@@ -24,7 +24,8 @@ struct ServeOptions {
   int http_threads = 32;
 };
 
-/// True for 127.0.0.0/8, ::1 and "localhost".
+/// True for a numeric address in 127.0.0.0/8, ::1, and the name "localhost" (other names are
+/// not resolved: they count as non-loopback).
 bool is_loopback_host(const std::string& host);
 
 /// Runs the service until SIGINT or SIGTERM. Returns 0 after a clean stop (running jobs keep
