@@ -72,18 +72,15 @@ EvaluationStats stats_from_json(const json& j) {
   return s;
 }
 
-// a + (b - c), field by field.
-EvaluationStats add_difference(const EvaluationStats& a, const EvaluationStats& b,
-                               const EvaluationStats& c) {
-  EvaluationStats s = a;
-  s.candidates += b.candidates - c.candidates;
-  s.rollouts += b.rollouts - c.rollouts;
-  s.rollouts_stopped_early += b.rollouts_stopped_early - c.rollouts_stopped_early;
-  s.rollouts_abandoned += b.rollouts_abandoned - c.rollouts_abandoned;
-  s.rollouts_skipped += b.rollouts_skipped - c.rollouts_skipped;
-  s.simulated_seconds += b.simulated_seconds - c.simulated_seconds;
-  s.simulated_seconds_saved += b.simulated_seconds_saved - c.simulated_seconds_saved;
-  return s;
+// *a += b, field by field.
+void add_stats(EvaluationStats* a, const EvaluationStats& b) {
+  a->candidates += b.candidates;
+  a->rollouts += b.rollouts;
+  a->rollouts_stopped_early += b.rollouts_stopped_early;
+  a->rollouts_abandoned += b.rollouts_abandoned;
+  a->rollouts_skipped += b.rollouts_skipped;
+  a->simulated_seconds += b.simulated_seconds;
+  a->simulated_seconds_saved += b.simulated_seconds_saved;
 }
 
 }  // namespace
@@ -207,7 +204,6 @@ RunResult run_tuning(Evaluator& ev, const OptimizerSpec& spec, std::uint64_t see
   res.run_index = run_index;
   res.tuned_names = ev.tuned_names();
   std::uint64_t batch = 0;
-  EvaluationStats base_stats = ev.stats();
   EvaluationStats resumed{};
   if (!control.resume_from.is_null()) {
     const json& c = control.resume_from;
@@ -220,7 +216,9 @@ RunResult run_tuning(Evaluator& ev, const OptimizerSpec& spec, std::uint64_t see
     batch = c.at("batch").get<std::uint64_t>();
     resumed = stats_from_json(c.value("work", json::object()));
   }
-  auto stats_now = [&] { return add_difference(resumed, ev.stats(), base_stats); };
+  // Work of this run: the checkpointed totals plus every batch's own sums, added in batch
+  // order, so a resumed run adds the same numbers in the same order as an uninterrupted one.
+  EvaluationStats run_stats = resumed;
   const auto t0 = std::chrono::steady_clock::now();
   std::int64_t evals_at_start = opt->summary().evaluations;
   Eigen::MatrixXd X;
@@ -233,11 +231,12 @@ RunResult run_tuning(Evaluator& ev, const OptimizerSpec& spec, std::uint64_t see
     opt->ask(&X);
     const bool prune = opt->prune_thresholds(&thresholds);
     ev.evaluate(X, run_index, batch, &costs, prune ? &thresholds : nullptr);
+    add_stats(&run_stats, ev.last_batch_stats());
     opt->tell(costs);
     ++batch;
     const Summary s = opt->summary();
     if (control.on_checkpoint) {
-      const EvaluationStats st = stats_now();
+      const EvaluationStats& st = run_stats;
       control.on_checkpoint(json{{"optimizer", res.optimizer},
                                  {"seed", seed},
                                  {"run_index", run_index},
@@ -279,7 +278,7 @@ RunResult run_tuning(Evaluator& ev, const OptimizerSpec& spec, std::uint64_t see
       res.validation =
           ev.score(res.best_params, pb.validation, run_index, final_batch, &res.validation_cost);
   }
-  res.stats = stats_now();
+  res.stats = run_stats;
   return res;
 }
 

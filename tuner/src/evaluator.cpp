@@ -180,6 +180,7 @@ void Evaluator::evaluate(const Eigen::MatrixXd& X, std::uint64_t run, std::uint6
   const TuningProblem& pb = *problem_;
   const int n = static_cast<int>(X.cols());
   const int ns = static_cast<int>(pb.scenarios.size());
+  batch_stats_ = {};
   std::vector<controllers::Params> params(static_cast<size_t>(n));
   for (int i = 0; i < n; ++i) params[static_cast<size_t>(i)] = params_for(X.col(i));
   std::vector<Scenario> draws;
@@ -199,13 +200,23 @@ void Evaluator::evaluate(const Eigen::MatrixXd& X, std::uint64_t run, std::uint6
                ? std::span<const double>()
                : std::span<const double>(reference_values_[static_cast<size_t>(s)]);
   };
+  // Work counters: the evaluator's totals and this batch's own sums (added in a fixed order).
   auto count = [&](const RolloutResult& r) {
-    ++stats_.rollouts;
-    stats_.simulated_seconds += r.stop_time;
-    if (!r.completed()) {
-      ++stats_.rollouts_stopped_early;
-      if (r.reason == StopReason::kAbandoned) ++stats_.rollouts_abandoned;
-      stats_.simulated_seconds_saved += std::max(0.0, pb.simulation.duration - r.stop_time);
+    for (EvaluationStats* st : {&stats_, &batch_stats_}) {
+      ++st->rollouts;
+      st->simulated_seconds += r.stop_time;
+      if (!r.completed()) {
+        ++st->rollouts_stopped_early;
+        if (r.reason == StopReason::kAbandoned) ++st->rollouts_abandoned;
+        st->simulated_seconds_saved += std::max(0.0, pb.simulation.duration - r.stop_time);
+      }
+    }
+  };
+  auto count_candidate = [&](int skipped) {
+    for (EvaluationStats* st : {&stats_, &batch_stats_}) {
+      ++st->candidates;
+      st->rollouts_skipped += skipped;
+      st->simulated_seconds_saved += skipped * pb.simulation.duration;
     }
   };
   if (prune_above != nullptr && prune_above->size() != n)
@@ -257,11 +268,8 @@ void Evaluator::evaluate(const Eigen::MatrixXd& X, std::uint64_t run, std::uint6
     for (int i = 0; i < n; ++i) {
       const Outcome& o = out[static_cast<size_t>(i)];
       for (const RolloutResult& r : o.results) count(r);
-      const int skipped = ns - static_cast<int>(o.results.size());
-      stats_.rollouts_skipped += skipped;
-      stats_.simulated_seconds_saved += skipped * pb.simulation.duration;
+      count_candidate(ns - static_cast<int>(o.results.size()));
       (*costs)(i) = o.cost;
-      ++stats_.candidates;
     }
     return;
   }
@@ -283,7 +291,7 @@ void Evaluator::evaluate(const Eigen::MatrixXd& X, std::uint64_t run, std::uint6
       count(r);
     }
     (*costs)(i) = aggregate_costs(pb.objective, per);
-    ++stats_.candidates;
+    count_candidate(0);
   }
 }
 
