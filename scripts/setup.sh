@@ -11,6 +11,7 @@ PACKAGES=(
   libcli11-dev libsqlitecpp-dev libsqlite3-dev libcpp-httplib-dev libspdlog-dev libfmt-dev
   libvalijson-dev
   clang-14 libclang-rt-14-dev
+  libopenmpi-dev openmpi-bin
   chromium
 )
 
@@ -30,6 +31,9 @@ fi
 
 BUILD_DIR=${TUNER_BUILD_DIR:-build}
 JOBS=${TUNER_BUILD_JOBS:-$(nproc)}
+# TUNER_WITH_MPI=ON: CI (.ci/run = this script + ctest) must run the mpirun tests (cli.mpi).
+# It changes nothing for `tuner run` without mpirun: MPI is initialised only when an MPI
+# launcher started the process (docs/mpi.md).
 cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release -DTUNER_BUILD_TESTS=ON \
-  -DTUNER_BUILD_BENCHMARKS=ON >&2
+  -DTUNER_BUILD_BENCHMARKS=ON -DTUNER_WITH_MPI=ON >&2
 cmake --build "$BUILD_DIR" -j "$JOBS" >&2

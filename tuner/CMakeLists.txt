@@ -7,3 +7,13 @@ if(TUNER_LAYER_HAS_SOURCES_tuner_engine)
 else()
   target_link_libraries(tuner_engine INTERFACE tuner::plant tuner::controllers TBB::tbb NLopt::nlopt Ceres::ceres nlohmann_json::nlohmann_json)
 endif()
+
+# tuner::mpi: rollouts on MPI ranks (tuner/mpi_executor.hpp, docs/mpi.md). Only with
+# -DTUNER_WITH_MPI=ON; the engine itself never depends on MPI.
+if(TUNER_WITH_MPI)
+  set(MPI_CXX_SKIP_MPICXX ON)  # the C API only; no deprecated C++ bindings
+  find_package(MPI REQUIRED COMPONENTS CXX)
+  add_library(tuner_mpi ${CMAKE_CURRENT_SOURCE_DIR}/mpi/mpi_executor.cpp)
+  add_library(tuner::mpi ALIAS tuner_mpi)
+  target_link_libraries(tuner_mpi PUBLIC tuner::engine PRIVATE MPI::MPI_CXX)
+endif()

@@ -30,13 +30,9 @@ std::string method_name(controllers::FractionalSettings::Method m) {
 }  // namespace
 
 json Provenance::to_json() const {
-  return {{"tool_version", tool_version},
-          {"job_hash", job_hash},
-          {"host", host},
-          {"threads", threads},
-          {"started_utc", started_utc},
-          {"finished_utc", finished_utc},
-          {"command", command}};
+  return {{"tool_version", tool_version}, {"job_hash", job_hash},   {"host", host},
+          {"threads", threads},           {"processes", processes}, {"started_utc", started_utc},
+          {"finished_utc", finished_utc}, {"command", command}};
 }
 
 Provenance Provenance::from_json(const json& j) {
@@ -46,6 +42,7 @@ Provenance Provenance::from_json(const json& j) {
   read_field(j, "job_hash", &p.job_hash);
   read_field(j, "host", &p.host);
   read_field(j, "threads", &p.threads);
+  read_field(j, "processes", &p.processes);
   read_field(j, "started_utc", &p.started_utc);
   read_field(j, "finished_utc", &p.finished_utc);
   read_field(j, "command", &p.command);

@@ -20,7 +20,11 @@ int print_issues(const std::string& file, const Issues& issues) {
 
 int main(int argc, char** argv) {
   CLI::App app{"tuner: offline gain tuning for mobile-manipulator trajectory controllers"};
+#if TUNER_WITH_MPI
+  app.set_version_flag("--version", std::string("tuner ") + TUNER_VERSION + " (with MPI)");
+#else
   app.set_version_flag("--version", std::string("tuner ") + TUNER_VERSION);
+#endif
   app.require_subcommand(1);
 
   tuner_cli::SimulateOptions so;

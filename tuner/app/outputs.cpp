@@ -74,6 +74,7 @@ json write_outputs(const OutputContext& ctx) {
   prov.job_hash = ctx.job_hash;
   prov.host = host;
   prov.threads = ctx.evaluator.threads_used();
+  prov.processes = ctx.evaluator.processes();
   prov.started_utc = ctx.started_utc;
   prov.finished_utc = results::utc_now_iso8601();
   prov.command = ctx.command;

@@ -17,6 +17,7 @@
 #include <sstream>
 
 #include "cli_common.hpp"
+#include "distributed.hpp"
 #include "job_problem.hpp"
 #include "jobs/job_spec.hpp"
 #include "outputs.hpp"
@@ -88,47 +89,82 @@ class ProgressPrinter {
 }  // namespace
 
 int run_job(const RunOptions& opt) {
-  const json given = read_json_file(opt.job_path);
-  jobs::JobSpec job = jobs::parse(given, opt.job_path);
-  if (opt.seed) job.seeds = {*opt.seed};
-  if (opt.threads) job.threads = *opt.threads;
-  if (opt.budget) job.budget.evaluations = *opt.budget;
-  if (!opt.out_dir.empty()) job.outputs.dir = opt.out_dir;
-  const tuner::TuningProblem problem = problem_from_job(job, opt.job_path);
-  const json resolved = jobs::resolved_json(job);
-  // The hash identifies what determines the numbers: thread count and output folder do not.
-  jobs::JobSpec hashed = job;
-  hashed.threads = 0;
-  hashed.outputs.dir = jobs::OutputsSpec{}.dir;
-  const std::string hash = jobs::job_hash(hashed);
-
-  // Run folder: new, or the one being resumed.
-  json checkpoint = json::object();
+  // Under mpirun every rank runs this set-up (parse the job, build the Evaluator); rank 0 alone
+  // touches the run folder. A failure on any rank is reported in the handshake, so that no rank
+  // waits for another (distributed.hpp).
+  const std::unique_ptr<Distributed> dist = Distributed::start_if_launched();
+  const bool root = !dist || dist->is_root();
+  json given, resolved, checkpoint = json::object();
+  jobs::JobSpec job;
+  tuner::TuningProblem problem;
+  std::string hash;
   fs::path folder;
-  if (!opt.resume_dir.empty()) {
-    folder = opt.resume_dir;
-    const fs::path cp = folder / "checkpoint.json";
-    if (!fs::exists(cp))
-      throw std::runtime_error("cannot resume: " + cp.string() + " does not exist");
-    checkpoint = read_json_file(cp.string());
-    if (checkpoint.value("job_hash", std::string()) != hash)
-      throw std::runtime_error(
-          "cannot resume: " + folder.string() + " was started from a different job (hash " +
-          checkpoint.value("job_hash", std::string("?")) + ", this job " + hash + ")");
-  } else {
-    folder = make_run_folder(job.outputs.dir, job.name);
-    write_file_atomically((folder / "job.json").string(), given.dump(2) + "\n");
-    write_file_atomically((folder / "job.resolved.json").string(), resolved.dump(2) + "\n");
-  }
-  std::cerr << "tuner: run folder " << folder.string() << "\n";
+  std::unique_ptr<tuner::Evaluator> evaluator_owner;
+  std::exception_ptr failure;
+  try {
+    given = read_json_file(opt.job_path);
+    job = jobs::parse(given, opt.job_path);
+    if (opt.seed) job.seeds = {*opt.seed};
+    if (opt.threads) job.threads = *opt.threads;
+    if (opt.budget) job.budget.evaluations = *opt.budget;
+    if (!opt.out_dir.empty()) job.outputs.dir = opt.out_dir;
+    problem = problem_from_job(job, opt.job_path);
+    resolved = jobs::resolved_json(job);
+    // The hash identifies what determines the numbers: thread count and output folder do not.
+    jobs::JobSpec hashed = job;
+    hashed.threads = 0;
+    hashed.outputs.dir = jobs::OutputsSpec{}.dir;
+    hash = jobs::job_hash(hashed);
 
-  tuner::Evaluator evaluator(problem, job.threads);
+    // Run folder: new, or the one being resumed.
+    if (root && !opt.resume_dir.empty()) {
+      folder = opt.resume_dir;
+      const fs::path cp = folder / "checkpoint.json";
+      if (!fs::exists(cp))
+        throw std::runtime_error("cannot resume: " + cp.string() + " does not exist");
+      checkpoint = read_json_file(cp.string());
+      if (checkpoint.value("job_hash", std::string()) != hash)
+        throw std::runtime_error(
+            "cannot resume: " + folder.string() + " was started from a different job (hash " +
+            checkpoint.value("job_hash", std::string("?")) + ", this job " + hash + ")");
+    } else if (root) {
+      folder = make_run_folder(job.outputs.dir, job.name);
+      write_file_atomically((folder / "job.json").string(), given.dump(2) + "\n");
+      write_file_atomically((folder / "job.resolved.json").string(), resolved.dump(2) + "\n");
+    }
+    evaluator_owner = std::make_unique<tuner::Evaluator>(problem, job.threads);
+  } catch (...) {
+    if (!dist) throw;
+    failure = std::current_exception();
+  }
+  if (dist) {
+    if (!dist->handshake(failure, hash, evaluator_owner ? evaluator_owner->threads_used() : 0))
+      return 1;  // another rank failed; rank 0 reports it
+    if (!root) {
+      dist->serve(*evaluator_owner);
+      return 0;
+    }
+    dist->attach(*evaluator_owner);
+  }
+  tuner::Evaluator& evaluator = *evaluator_owner;
+  const std::string launcher =
+      dist ? "mpirun -np " + std::to_string(dist->ranks()) + " " : std::string();
+  const std::string resume_hint =
+      launcher + "tuner run " + opt.job_path + " --resume " + folder.string();
+  if (dist)
+    dist->set_termination_message(
+        "tuner: terminated by the MPI launcher (a rank died, or the job was cancelled); the run "
+        "folder keeps the checkpoint of the last finished batch. Resume with:\n  " +
+        resume_hint + "\n");
+  std::cerr << "tuner: run folder " << folder.string() << "\n";
   std::cerr << "tuner: " << problem.controller_type << ", " << evaluator.bounds().dimension()
             << " tuned parameters, " << problem.scenarios.size() << " tuning + "
             << problem.validation.size() << " held-out scenarios, " << job.optimizers.size()
             << " optimizer(s) x " << job.seeds.size() << " seed(s), budget "
             << job.budget.evaluations << " evaluations each, " << evaluator.threads_used()
-            << " thread(s)\n";
+            << " thread(s)";
+  if (dist) std::cerr << " x " << dist->ranks() << " MPI ranks";
+  std::cerr << "\n";
 
   g_stop = false;
   auto previous = std::signal(SIGINT, on_sigint);
@@ -181,8 +217,8 @@ int run_job(const RunOptions& opt) {
   }
   std::signal(SIGINT, previous);
   if (interrupted) {
-    std::cerr << "tuner: interrupted; the run folder keeps a checkpoint. Resume with:\n  tuner run "
-              << opt.job_path << " --resume " << folder.string() << "\n";
+    std::cerr << "tuner: interrupted; the run folder keeps a checkpoint. Resume with:\n  "
+              << resume_hint << "\n";
     return 130;
   }
   OutputContext ctx{folder,  given,     resolved,  hash,    job,

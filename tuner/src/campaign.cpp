@@ -169,7 +169,6 @@ RunResult run_tuning(Evaluator& ev, const OptimizerSpec& spec, std::uint64_t see
   res.run_index = run_index;
   res.tuned_names = ev.tuned_names();
   std::uint64_t batch = 0;
-  EvaluationStats base_stats = ev.stats();
   EvaluationStats resumed{};
   if (!control.resume_from.is_null()) {
     const json& c = control.resume_from;
@@ -186,16 +185,9 @@ RunResult run_tuning(Evaluator& ev, const OptimizerSpec& spec, std::uint64_t see
     resumed.simulated_seconds = c.value("simulated_seconds", 0.0);
     resumed.simulated_seconds_saved = c.value("simulated_seconds_saved", 0.0);
   }
-  auto stats_now = [&] {
-    EvaluationStats s = resumed;
-    const EvaluationStats& e = ev.stats();
-    s.candidates += e.candidates - base_stats.candidates;
-    s.rollouts += e.rollouts - base_stats.rollouts;
-    s.rollouts_stopped_early += e.rollouts_stopped_early - base_stats.rollouts_stopped_early;
-    s.simulated_seconds += e.simulated_seconds - base_stats.simulated_seconds;
-    s.simulated_seconds_saved += e.simulated_seconds_saved - base_stats.simulated_seconds_saved;
-    return s;
-  };
+  // Work counters of this run: the checkpoint's, plus every batch's own (the same sums in the
+  // same order whether or not the run was resumed).
+  EvaluationStats run_stats = resumed;
   const auto t0 = std::chrono::steady_clock::now();
   std::int64_t evals_at_start = opt->summary().evaluations;
   Eigen::MatrixXd X;
@@ -207,11 +199,12 @@ RunResult run_tuning(Evaluator& ev, const OptimizerSpec& spec, std::uint64_t see
     }
     opt->ask(&X);
     ev.evaluate(X, run_index, batch, &costs);
+    add_stats(&run_stats, ev.last_batch_stats());
     opt->tell(costs);
     ++batch;
     const Summary s = opt->summary();
     if (control.on_checkpoint) {
-      const EvaluationStats st = stats_now();
+      const EvaluationStats st = run_stats;
       control.on_checkpoint(json{{"optimizer", res.optimizer},
                                  {"seed", seed},
                                  {"run_index", run_index},
@@ -257,7 +250,7 @@ RunResult run_tuning(Evaluator& ev, const OptimizerSpec& spec, std::uint64_t see
       res.validation =
           ev.score(res.best_params, pb.validation, run_index, final_batch, &res.validation_cost);
   }
-  res.stats = stats_now();
+  res.stats = run_stats;
   return res;
 }
 

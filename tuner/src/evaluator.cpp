@@ -4,11 +4,14 @@
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
+#include <tbb/task_group.h>
 
+#include <atomic>
 #include <cmath>
 #include <stdexcept>
 
 #include "common/random.hpp"
+#include "tuner/pair_executor.hpp"
 
 namespace tuner {
 
@@ -42,6 +45,14 @@ Scenario scenario_with_draws(const Scenario& s, std::uint64_t seed, std::uint64_
   return d;
 }
 
+void add_stats(EvaluationStats* total, const EvaluationStats& part) {
+  total->candidates += part.candidates;
+  total->rollouts += part.rollouts;
+  total->rollouts_stopped_early += part.rollouts_stopped_early;
+  total->simulated_seconds += part.simulated_seconds;
+  total->simulated_seconds_saved += part.simulated_seconds_saved;
+}
+
 struct Evaluator::Impl {
   std::vector<plant::Model> true_plants;        // per tuning scenario
   std::vector<plant::Model> validation_plants;  // per validation scenario
@@ -51,7 +62,9 @@ struct Evaluator::Impl {
 };
 
 Evaluator::Evaluator(const TuningProblem& problem, int threads)
-    : problem_(&problem), impl_(std::make_unique<Impl>()) {
+    : problem_(&problem),
+      executor_(std::make_shared<LocalPairExecutor>()),
+      impl_(std::make_unique<Impl>()) {
   std::string why;
   if (!problem.objective.IsValid(&why)) throw std::invalid_argument("objective." + why);
   if (!problem.simulation.IsValid(&why)) throw std::invalid_argument("simulation." + why);
@@ -163,34 +176,89 @@ controllers::Params Evaluator::params_for(const Eigen::VectorXd& x) const {
   return p;
 }
 
+PreparedBatch Evaluator::prepare_batch(const Eigen::MatrixXd& X, std::uint64_t run,
+                                       std::uint64_t batch) const {
+  const TuningProblem& pb = *problem_;
+  if (X.rows() != static_cast<Eigen::Index>(tuned_index_.size()))
+    throw std::invalid_argument("evaluate: expected candidates with " +
+                                std::to_string(tuned_index_.size()) + " rows, got " +
+                                std::to_string(X.rows()));
+  PreparedBatch b;
+  b.run = run;
+  b.batch = batch;
+  b.candidates = static_cast<int>(X.cols());
+  b.scenarios = static_cast<int>(pb.scenarios.size());
+  for (int i = 0; i < b.candidates; ++i) b.params.push_back(params_for(X.col(i)));
+  for (int s = 0; s < b.scenarios; ++s)
+    b.draws.push_back(scenario_with_draws(pb.scenarios[static_cast<size_t>(s)], pb.job_seed, run,
+                                          batch, static_cast<size_t>(s)));
+  if (pb.rbf_fit == RbfFitMode::kEveryEvaluation) {
+    b.unit = b.scenarios;
+    b.fitted = std::make_unique<std::once_flag[]>(static_cast<size_t>(b.candidates));
+  }
+  return b;
+}
+
+void Evaluator::run_pairs(PreparedBatch& b, const std::function<bool(int*, int*)>& take,
+                          std::span<RolloutResult> out) {
+  if (out.size() != static_cast<size_t>(b.pairs()))
+    throw std::invalid_argument("run_pairs: expected " + std::to_string(b.pairs()) +
+                                " result slots, got " + std::to_string(out.size()));
+  auto pull = [&] {
+    int k0 = 0, k1 = 0;
+    while (take(&k0, &k1)) {
+      for (int k = k0; k < k1; ++k) {
+        const size_t i = static_cast<size_t>(k / b.scenarios),
+                     s = static_cast<size_t>(k % b.scenarios);
+        if (b.fitted)
+          std::call_once(b.fitted[i], [&] { b.params[i] = fit_rbf(b.params[i], nullptr); });
+        out[static_cast<size_t>(k)] =
+            rollout_prepared(impl_->true_plants[s], *controller_, b.params[i], b.draws[s],
+                             impl_->reference, problem_->simulation, nullptr);
+      }
+    }
+  };
+  impl_->arena->execute([&] {
+    tbb::task_group group;
+    for (int t = 0; t < threads_used_; ++t) group.run(pull);
+    group.wait();
+  });
+}
+
+void LocalPairExecutor::execute(Evaluator& evaluator, const Eigen::MatrixXd& /*X*/,
+                                PreparedBatch& batch, std::span<RolloutResult> results) {
+  std::atomic<int> next{0};
+  const int total = batch.pairs(), unit = batch.unit;
+  evaluator.run_pairs(
+      batch,
+      [&](int* k0, int* k1) {
+        const int start = next.fetch_add(unit);
+        if (start >= total) return false;
+        *k0 = start;
+        *k1 = std::min(total, start + unit);
+        return true;
+      },
+      results);
+}
+
+void Evaluator::set_pair_executor(std::shared_ptr<PairExecutor> executor) {
+  executor_ = executor ? std::move(executor) : std::make_shared<LocalPairExecutor>();
+}
+
+int Evaluator::processes() const {
+  return executor_->processes();
+}
+
 void Evaluator::evaluate(const Eigen::MatrixXd& X, std::uint64_t run, std::uint64_t batch,
                          Eigen::VectorXd* costs) {
   const TuningProblem& pb = *problem_;
   const int n = static_cast<int>(X.cols());
   const int ns = static_cast<int>(pb.scenarios.size());
-  std::vector<controllers::Params> params(static_cast<size_t>(n));
-  for (int i = 0; i < n; ++i) params[static_cast<size_t>(i)] = params_for(X.col(i));
-  std::vector<Scenario> draws;
-  for (int s = 0; s < ns; ++s)
-    draws.push_back(scenario_with_draws(pb.scenarios[static_cast<size_t>(s)], pb.job_seed, run,
-                                        batch, static_cast<size_t>(s)));
-  if (pb.rbf_fit == RbfFitMode::kEveryEvaluation) {
-    impl_->arena->execute([&] {
-      tbb::parallel_for(0, n, [&](int i) {
-        params[static_cast<size_t>(i)] = fit_rbf(params[static_cast<size_t>(i)], nullptr);
-      });
-    });
-  }
-  std::vector<RolloutResult> results(static_cast<size_t>(n * ns));
-  impl_->arena->execute([&] {
-    tbb::parallel_for(0, n * ns, [&](int k) {
-      const int i = k / ns, s = k % ns;
-      results[static_cast<size_t>(k)] = rollout_prepared(
-          impl_->true_plants[static_cast<size_t>(s)], *controller_, params[static_cast<size_t>(i)],
-          draws[static_cast<size_t>(s)], impl_->reference, pb.simulation, nullptr);
-    });
-  });
+  PreparedBatch prepared = prepare_batch(X, run, batch);
+  std::vector<RolloutResult> results(static_cast<size_t>(prepared.pairs()));
+  executor_->execute(*this, X, prepared, results);
   costs->resize(n);
+  batch_stats_ = EvaluationStats{};
   std::vector<double> per(static_cast<size_t>(ns));
   for (int i = 0; i < n; ++i) {
     for (int s = 0; s < ns; ++s) {
@@ -200,16 +268,17 @@ void Evaluator::evaluate(const Eigen::MatrixXd& X, std::uint64_t run, std::uint6
               ? std::span<const double>()
               : std::span<const double>(reference_values_[static_cast<size_t>(s)]);
       per[static_cast<size_t>(s)] = scenario_cost(pb.objective, r, ref, pb.simulation.duration);
-      ++stats_.rollouts;
-      stats_.simulated_seconds += r.stop_time;
+      ++batch_stats_.rollouts;
+      batch_stats_.simulated_seconds += r.stop_time;
       if (!r.completed()) {
-        ++stats_.rollouts_stopped_early;
-        stats_.simulated_seconds_saved += std::max(0.0, pb.simulation.duration - r.stop_time);
+        ++batch_stats_.rollouts_stopped_early;
+        batch_stats_.simulated_seconds_saved += std::max(0.0, pb.simulation.duration - r.stop_time);
       }
     }
     (*costs)(i) = aggregate_costs(pb.objective, per);
-    ++stats_.candidates;
+    ++batch_stats_.candidates;
   }
+  add_stats(&stats_, batch_stats_);
 }
 
 std::vector<ScenarioScore> Evaluator::score(const controllers::Params& params,
@@ -285,8 +354,18 @@ controllers::Params Evaluator::fit_rbf(const controllers::Params& params,
     const RbfFitSummary s = fit_rbf_weights(X, y, &centres, &widths, &weights, pb.rbf_fit_options);
     if (s.IsSolutionUsable()) {
       // Keep the fitted weights inside the online law's norm bound.
+      // Scaling by bound / norm can land one rounding above the bound (which the controller
+      // rejects), so step the factor down until the norm is inside.
       const double norm = weights.norm();
-      if (norm > ro.weight_norm_bound) weights *= ro.weight_norm_bound / norm;
+      if (norm > ro.weight_norm_bound) {
+        double factor = ro.weight_norm_bound / norm;
+        Eigen::VectorXd scaled = weights * factor;
+        while (scaled.norm() > ro.weight_norm_bound) {
+          factor = std::nextafter(factor, 0.0);
+          scaled = weights * factor;
+        }
+        weights = scaled;
+      }
       rp.centres = centres;
       rp.widths = widths;
       rp.initial_weights = weights;

@@ -24,7 +24,8 @@ struct Provenance {
   std::string tool_version;  ///< e.g. "0.1.0"
   std::string job_hash;      ///< jobs::job_hash() of the resolved job
   std::string host;          ///< hostname
-  int threads = 0;           ///< evaluator threads used
+  int threads = 0;           ///< evaluator threads used (per process)
+  int processes = 1;         ///< processes that ran rollouts (MPI ranks; 1 without MPI)
   std::string started_utc;   ///< ISO 8601, e.g. "2025-03-14T09:26:53Z"
   std::string finished_utc;  ///< ISO 8601
   std::string command;       ///< the command line, e.g. "tuner run jobs/examples/x.json"

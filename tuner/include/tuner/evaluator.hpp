@@ -7,13 +7,22 @@
 // by (job seed, run, batch, scenario), never from the thread: common random numbers, every
 // candidate of one batch meets the same draws.
 //
+// Where the pairs run is the PairExecutor's business (tuner/pair_executor.hpp): this process's
+// TBB threads by default, MPI ranks with tuner/mpi_executor.hpp. The Evaluator prepares each
+// batch (prepare_batch), runs pairs when asked (run_pairs) and aggregates; an executor that
+// sends pairs to another process has it build the same Evaluator from the same problem and call
+// prepare_batch / run_pairs there.
+//
 // Thread safety: an Evaluator is driven by one thread; it parallelises internally. The
 // TuningProblem it points to must outlive it and stay unchanged.
 #pragma once
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <memory>
+#include <mutex>
+#include <span>
 #include <vector>
 
 #include "controllers/controller.hpp"
@@ -76,6 +85,27 @@ struct EvaluationStats {
   double simulated_seconds_saved = 0.0;  ///< time not simulated thanks to early stopping
 };
 
+/// total += part, field by field.
+void add_stats(EvaluationStats* total, const EvaluationStats& part);
+
+class PairExecutor;
+
+/// The (candidate, scenario) pairs of one batch, ready to run: pair k is candidate
+/// k / scenarios on scenario k % scenarios. Built by Evaluator::prepare_batch from (X, run,
+/// batch) alone, so any process holding the same problem builds the same batch.
+struct PreparedBatch {
+  std::uint64_t run = 0, batch = 0;
+  int candidates = 0, scenarios = 0;
+  /// Pairs that belong together: a whole candidate (`scenarios` pairs) when the RBF is fitted
+  /// for every evaluation (the fit is shared by the candidate's pairs), else 1. Executors hand
+  /// out pairs in multiples of it, starting at multiples of it.
+  int unit = 1;
+  std::vector<controllers::Params> params;   ///< per candidate (fitted on first use if fitting)
+  std::vector<Scenario> draws;               ///< per scenario, with the draws of (run, batch)
+  std::unique_ptr<std::once_flag[]> fitted;  ///< per candidate, when fitting every evaluation
+  int pairs() const { return candidates * scenarios; }
+};
+
 class Evaluator {
  public:
   /// Builds the controller, the true plants of every scenario, the prepared reference and
@@ -103,6 +133,21 @@ class Evaluator {
   void evaluate(const Eigen::MatrixXd& X, std::uint64_t run, std::uint64_t batch,
                 Eigen::VectorXd* costs);
 
+  /// The pairs of the batch (X: d x n candidates in columns) with the draws of (run, batch).
+  /// Throws std::invalid_argument if X has the wrong number of rows.
+  PreparedBatch prepare_batch(const Eigen::MatrixXd& X, std::uint64_t run,
+                              std::uint64_t batch) const;
+  /// Runs pairs of `batch` with this Evaluator's threads: each thread calls take(&k0, &k1)
+  /// until it returns false and runs pairs k0 <= k < k1 into out[k] (out.size() =
+  /// batch.pairs()). `take` is called concurrently and must be thread-safe; the ranges it hands
+  /// out must be disjoint. Called by executors, from one thread at a time.
+  void run_pairs(PreparedBatch& batch, const std::function<bool(int*, int*)>& take,
+                 std::span<RolloutResult> out);
+  /// Replaces where pairs run (default: a LocalPairExecutor). Null restores the default.
+  void set_pair_executor(std::shared_ptr<PairExecutor> executor);
+  /// Processes that run pairs (1 unless an MPI executor is set).
+  int processes() const;
+
   /// Scores one parameter set on the given scenarios (tuning or validation) with the draws of
   /// (run, batch); returns per-scenario details and the aggregate in *aggregate.
   std::vector<ScenarioScore> score(const controllers::Params& params,
@@ -116,6 +161,10 @@ class Evaluator {
                               std::vector<RbfFitSummary>* summaries);
 
   const EvaluationStats& stats() const { return stats_; }
+  /// The work of the last evaluate() call alone. Sums of a run built from these batch by batch
+  /// are the same whether or not the run was interrupted and resumed (stats() accumulates over
+  /// the Evaluator's life, so differences of it are not).
+  const EvaluationStats& last_batch_stats() const { return batch_stats_; }
   /// Reference controller values r_i,s (terms x scenarios), empty when not normalising.
   const std::vector<std::vector<double>>& reference_values() const { return reference_values_; }
 
@@ -129,7 +178,8 @@ class Evaluator {
   controllers::Params base_;
   int threads_requested_ = 0, threads_used_ = 1;
   std::vector<std::vector<double>> reference_values_;
-  EvaluationStats stats_{};
+  EvaluationStats stats_{}, batch_stats_{};
+  std::shared_ptr<PairExecutor> executor_;
   std::unique_ptr<Impl> impl_;
 };
 

@@ -1,0 +1,155 @@
+// Pluggable pair executors (tuner/pair_executor.hpp): an executor that runs the pairs on a
+// second Evaluator built from the same problem (what an MPI worker does), in reverse order and
+// in ranges of mixed sizes, gives bit-identical costs; each pair's result equals an independent
+// tuner::rollout() call with the batch's draws.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <atomic>
+#include <mutex>
+
+#include "tuner/evaluator.hpp"
+#include "tuner/objective.hpp"
+#include "tuner/pair_executor.hpp"
+
+namespace tuner {
+namespace {
+
+TuningProblem short_problem() {
+  TuningProblem p;
+  p.controller_type = "fosmc";
+  p.tuned = {"lambda_arm", "k_arm", "lambda_wheel"};
+  p.simulation.duration = 0.2;
+  Scenario nominal;
+  nominal.name = "nominal";
+  Scenario noisy;
+  noisy.name = "noise";
+  noisy.noise.joint_angle = 1e-3;
+  noisy.noise.joint_rate = 1e-2;
+  p.scenarios = {nominal, noisy};
+  p.job_seed = 11;
+  return p;
+}
+
+Eigen::MatrixXd candidates(const Evaluator& ev, int n) {
+  Eigen::MatrixXd X(ev.bounds().dimension(), n);
+  for (int i = 0; i < n; ++i) {
+    const double f = (i + 0.5) / n;
+    X.col(i) = ev.bounds().lower + f * (ev.bounds().upper - ev.bounds().lower);
+  }
+  return X;
+}
+
+// Runs the pairs on another Evaluator ("remote"), rebuilding the batch from X as a worker
+// would, handing out ranges from the end of the batch backwards with sizes 1, 2, 3, 1, 2, ...
+class ReverseRemoteExecutor final : public PairExecutor {
+ public:
+  explicit ReverseRemoteExecutor(Evaluator* remote) : remote_(remote) {}
+  void execute(Evaluator& /*local*/, const Eigen::MatrixXd& X, PreparedBatch& batch,
+               std::span<RolloutResult> results) override {
+    PreparedBatch copy = remote_->prepare_batch(X, batch.run, batch.batch);
+    std::mutex m;
+    int end = copy.pairs(), step = 0;
+    remote_->run_pairs(
+        copy,
+        [&](int* k0, int* k1) {
+          std::lock_guard<std::mutex> lock(m);
+          if (end <= 0) return false;
+          const int size = 1 + step++ % 3;
+          *k1 = end;
+          *k0 = std::max(0, end - size);
+          end = *k0;
+          return true;
+        },
+        results);
+    ++batches;
+  }
+  int processes() const override { return 2; }
+  int batches = 0;
+
+ private:
+  Evaluator* remote_;
+};
+
+TEST(PairExecutor, RemoteReverseOrderGivesIdenticalCosts) {
+  const TuningProblem problem = short_problem();
+  Evaluator local(problem, 2);
+  Evaluator remote(problem, 2);
+  const Eigen::MatrixXd X = candidates(local, 5);
+  Eigen::VectorXd expected, got;
+  local.evaluate(X, 3, 4, &expected);
+  EXPECT_EQ(local.processes(), 1);
+
+  Evaluator driven(problem, 1);
+  auto exec = std::make_shared<ReverseRemoteExecutor>(&remote);
+  driven.set_pair_executor(exec);
+  EXPECT_EQ(driven.processes(), 2);
+  driven.evaluate(X, 3, 4, &got);
+  EXPECT_EQ(exec->batches, 1);
+  ASSERT_EQ(got.size(), expected.size());
+  for (Eigen::Index i = 0; i < got.size(); ++i) EXPECT_EQ(got(i), expected(i)) << "candidate " << i;
+  EXPECT_EQ(driven.stats().rollouts, local.stats().rollouts);
+  EXPECT_EQ(driven.stats().simulated_seconds, local.stats().simulated_seconds);
+
+  driven.set_pair_executor(nullptr);  // back to the local executor
+  EXPECT_EQ(driven.processes(), 1);
+  driven.evaluate(X, 3, 4, &got);
+  for (Eigen::Index i = 0; i < got.size(); ++i) EXPECT_EQ(got(i), expected(i));
+}
+
+TEST(PairExecutor, EachPairIsTheIndependentRolloutWithTheBatchDraws) {
+  const TuningProblem problem = short_problem();
+  Evaluator ev(problem, 2);
+  const Eigen::MatrixXd X = candidates(ev, 3);
+  PreparedBatch batch = ev.prepare_batch(X, 5, 9);
+  ASSERT_EQ(batch.pairs(), 6);
+  EXPECT_EQ(batch.unit, 1);
+  std::vector<RolloutResult> results(static_cast<size_t>(batch.pairs()));
+  LocalPairExecutor().execute(ev, X, batch, results);
+  const plant::Model nominal(problem.plant);
+  for (int k = 0; k < batch.pairs(); ++k) {
+    const int i = k / batch.scenarios, s = k % batch.scenarios;
+    const Scenario d = scenario_with_draws(problem.scenarios[static_cast<size_t>(s)],
+                                           problem.job_seed, 5, 9, static_cast<size_t>(s));
+    const RolloutResult r = rollout(nominal, ev.controller(), ev.params_for(X.col(i)), d,
+                                    problem.reference, problem.simulation, nullptr);
+    const RolloutResult& g = results[static_cast<size_t>(k)];
+    EXPECT_EQ(g.reason, r.reason) << "pair " << k;
+    EXPECT_EQ(g.stop_time, r.stop_time);
+    EXPECT_EQ(g.samples, r.samples);
+    EXPECT_EQ(g.metrics.joint_rmse, r.metrics.joint_rmse);
+    EXPECT_EQ(g.metrics.lateral_rmse, r.metrics.lateral_rmse);
+    EXPECT_EQ(g.metrics.effort, r.metrics.effort);
+  }
+}
+
+TEST(PairExecutor, FittingEveryEvaluationHandsOutWholeCandidates) {
+  TuningProblem problem = short_problem();
+  problem.controller_settings.rbf.enabled = true;
+  problem.rbf_fit = RbfFitMode::kEveryEvaluation;
+  Evaluator ev(problem, 1);
+  const PreparedBatch batch = ev.prepare_batch(candidates(ev, 2), 0, 0);
+  EXPECT_EQ(batch.unit, batch.scenarios);
+  EXPECT_NE(batch.fitted, nullptr);
+}
+
+TEST(PairExecutor, SizesAreChecked) {
+  const TuningProblem problem = short_problem();
+  Evaluator ev(problem, 1);
+  try {
+    (void)ev.prepare_batch(Eigen::MatrixXd::Zero(2, 3), 0, 0);
+    FAIL() << "expected std::invalid_argument";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("expected candidates with 3 rows, got 2"),
+              std::string::npos)
+        << e.what();
+  }
+  PreparedBatch batch = ev.prepare_batch(candidates(ev, 2), 0, 0);
+  std::vector<RolloutResult> too_few(3);
+  EXPECT_THROW(ev.run_pairs(
+                   batch, [](int*, int*) { return false; }, too_few),
+               std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace tuner

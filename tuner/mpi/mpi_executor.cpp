@@ -1,0 +1,394 @@
+#include "tuner/mpi_executor.hpp"
+
+#include <mpi.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <exception>
+#include <iostream>
+#include <stdexcept>
+#include <thread>
+#include <type_traits>
+
+namespace tuner::mpi {
+namespace {
+
+enum Tag : int { kBatch = 1, kWork = 2, kResult = 3, kStop = 4 };
+constexpr int kPrefetch = 2;  // work orders a worker holds: one running, one queued
+
+static_assert(std::is_trivially_copyable_v<Metrics>, "Metrics travels as raw bytes");
+
+// Ranks must run the same build: the wire layout of a result depends on these sizes.
+constexpr std::int64_t kLayoutTag = static_cast<std::int64_t>(sizeof(Metrics)) * 1000 +
+                                    static_cast<std::int64_t>(sizeof(StopReason));
+
+void check(int code, const char* what) {
+  if (code != MPI_SUCCESS) {
+    char text[MPI_MAX_ERROR_STRING];
+    int len = 0;
+    MPI_Error_string(code, text, &len);
+    throw std::runtime_error(std::string("MPI: ") + what + ": " + std::string(text, len));
+  }
+}
+
+// Sleep with back-off (50 us doubling to 200 us) between polls: never spin a core, and add at
+// most ~0.2 ms of latency where a rank waits for a message (docs/mpi.md, latency per batch).
+class Backoff {
+ public:
+  void wait() {
+    std::this_thread::sleep_for(std::chrono::microseconds(us_));
+    us_ = std::min(us_ * 2, kMaxUs);
+  }
+  void reset() { us_ = 50; }
+
+ private:
+  static constexpr int kMaxUs = 200;
+  int us_ = 50;
+};
+
+// Polls until a message from `source` with `tag` (MPI_ANY_* allowed) is there.
+MPI_Status probe(int source, int tag) {
+  Backoff backoff;
+  for (;;) {
+    int flag = 0;
+    MPI_Status st;
+    check(MPI_Iprobe(source, tag, MPI_COMM_WORLD, &flag, &st), "Iprobe");
+    if (flag) return st;
+    backoff.wait();
+  }
+}
+
+std::vector<char> receive(const MPI_Status& st) {
+  int count = 0;
+  check(MPI_Get_count(&st, MPI_BYTE, &count), "Get_count");
+  std::vector<char> buf(static_cast<size_t>(count));
+  check(MPI_Recv(buf.data(), count, MPI_BYTE, st.MPI_SOURCE, st.MPI_TAG, MPI_COMM_WORLD,
+                 MPI_STATUS_IGNORE),
+        "Recv");
+  return buf;
+}
+
+void wait_polling(std::vector<MPI_Request>* requests) {
+  Backoff backoff;
+  for (;;) {
+    int done = 0;
+    check(MPI_Testall(static_cast<int>(requests->size()), requests->data(), &done,
+                      MPI_STATUSES_IGNORE),
+          "Testall");
+    if (done) break;
+    backoff.wait();
+  }
+  requests->clear();
+}
+
+// Byte buffers: plain values and strings appended / read in order.
+class Writer {
+ public:
+  template <typename T>
+  void put(const T& v) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    const char* p = reinterpret_cast<const char*>(&v);
+    buf_.insert(buf_.end(), p, p + sizeof(T));
+  }
+  void put_bytes(const void* p, size_t n) {
+    buf_.insert(buf_.end(), static_cast<const char*>(p), static_cast<const char*>(p) + n);
+  }
+  void put_string(const std::string& s) {
+    put(static_cast<std::uint32_t>(s.size()));
+    put_bytes(s.data(), s.size());
+  }
+  const std::vector<char>& bytes() const { return buf_; }
+
+ private:
+  std::vector<char> buf_;
+};
+
+class Reader {
+ public:
+  explicit Reader(const std::vector<char>& b) : buf_(b) {}
+  template <typename T>
+  T get() {
+    T v;
+    get_bytes(&v, sizeof(T));
+    return v;
+  }
+  void get_bytes(void* p, size_t n) {
+    if (pos_ + n > buf_.size())
+      throw std::runtime_error("MPI: message shorter than its content (protocol mismatch)");
+    std::memcpy(p, buf_.data() + pos_, n);
+    pos_ += n;
+  }
+  std::string get_string() {
+    const auto n = get<std::uint32_t>();
+    std::string s(n, '\0');
+    get_bytes(s.data(), n);
+    return s;
+  }
+
+ private:
+  const std::vector<char>& buf_;
+  size_t pos_ = 0;
+};
+
+void put_result(Writer* w, const RolloutResult& r) {
+  w->put(static_cast<std::int32_t>(r.reason));
+  w->put(static_cast<std::int32_t>(r.samples));
+  w->put(r.stop_time);
+  w->put(r.metrics);
+  w->put_string(r.message);
+}
+
+RolloutResult get_result(Reader* rd) {
+  RolloutResult r;
+  r.reason = static_cast<StopReason>(rd->get<std::int32_t>());
+  r.samples = rd->get<std::int32_t>();
+  r.stop_time = rd->get<double>();
+  r.metrics = rd->get<Metrics>();
+  r.message = rd->get_string();
+  return r;
+}
+
+// Pair ranges [k0, k1) of a range [begin, end), `unit` pairs at a time, thread-safe.
+class RangeCounter {
+ public:
+  RangeCounter(int begin, int end) : next_(begin), end_(end) {}
+  bool take(int size, int* k0, int* k1) {
+    const int start = next_.fetch_add(size);
+    if (start >= end_) return false;
+    *k0 = start;
+    *k1 = std::min(end_, start + size);
+    return true;
+  }
+
+ private:
+  std::atomic<int> next_;
+  int end_;
+};
+
+// Fixed-size start-up record.
+struct WireInfo {
+  std::int64_t layout = 0;
+  std::int32_t ready = 0;
+  std::int32_t threads = 0;
+  char hash[128] = {};
+  char error[1024] = {};
+};
+
+}  // namespace
+
+bool launched_by_mpi_launcher() {
+  return std::getenv("OMPI_COMM_WORLD_SIZE") != nullptr || std::getenv("PMIX_RANK") != nullptr;
+}
+
+Session::Session(int* argc, char*** argv) {
+  int provided = 0;
+  check(MPI_Init_thread(argc, argv, MPI_THREAD_FUNNELED, &provided), "Init_thread");
+  if (provided < MPI_THREAD_FUNNELED) {
+    MPI_Finalize();
+    throw std::runtime_error("MPI: the library does not support MPI_THREAD_FUNNELED");
+  }
+  MPI_Comm_set_errhandler(MPI_COMM_WORLD, MPI_ERRORS_RETURN);
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
+  MPI_Comm_size(MPI_COMM_WORLD, &size_);
+}
+
+Session::~Session() {
+  MPI_Finalize();
+}
+
+void Session::abort(int code) const {
+  std::cerr << std::flush;
+  MPI_Abort(MPI_COMM_WORLD, code);
+  std::_Exit(code);  // MPI_Abort does not return; this satisfies [[noreturn]]
+}
+
+std::vector<RankInfo> handshake(const Session& session, const RankInfo& mine) {
+  WireInfo w;
+  w.layout = kLayoutTag;
+  w.ready = mine.ready ? 1 : 0;
+  w.threads = mine.threads_used;
+  std::strncpy(w.hash, mine.job_hash.c_str(), sizeof w.hash - 1);
+  std::strncpy(w.error, mine.error.c_str(), sizeof w.error - 1);
+  std::vector<WireInfo> all(static_cast<size_t>(session.size()));
+  check(MPI_Allgather(&w, sizeof w, MPI_BYTE, all.data(), sizeof w, MPI_BYTE, MPI_COMM_WORLD),
+        "Allgather");
+  std::vector<RankInfo> out;
+  for (const WireInfo& a : all) {
+    RankInfo r;
+    r.ready = a.ready != 0;
+    r.threads_used = a.threads;
+    r.job_hash = std::string(a.hash, strnlen(a.hash, sizeof a.hash));
+    r.error = std::string(a.error, strnlen(a.error, sizeof a.error));
+    if (a.layout != all.front().layout) {
+      r.ready = false;
+      r.error = "runs a tuner build with another result layout than rank 0's";
+    }
+    out.push_back(r);
+  }
+  return out;
+}
+
+struct RootExecutor::Impl {
+  const Session* session = nullptr;
+  std::vector<int> worker_threads;  // index = rank (0 unused)
+  std::int64_t sequence = 0;
+  bool stopped = false;
+};
+
+RootExecutor::RootExecutor(const Session& session, const std::vector<RankInfo>& ranks)
+    : impl_(std::make_unique<Impl>()) {
+  if (session.rank() != 0) throw std::logic_error("RootExecutor: only on rank 0");
+  if (ranks.size() != static_cast<size_t>(session.size()))
+    throw std::invalid_argument("RootExecutor: expected " + std::to_string(session.size()) +
+                                " rank infos, got " + std::to_string(ranks.size()));
+  impl_->session = &session;
+  for (const RankInfo& r : ranks) impl_->worker_threads.push_back(std::max(1, r.threads_used));
+}
+
+RootExecutor::~RootExecutor() {
+  try {
+    shutdown();
+  } catch (const std::exception& e) {
+    std::cerr << "tuner: " << e.what() << "\n";
+  }
+}
+
+int RootExecutor::processes() const {
+  return impl_->session->size();
+}
+
+void RootExecutor::shutdown() {
+  if (impl_->stopped) return;
+  impl_->stopped = true;
+  const char none = 0;
+  for (int w = 1; w < impl_->session->size(); ++w)
+    check(MPI_Send(&none, 0, MPI_BYTE, w, kStop, MPI_COMM_WORLD), "Send stop");
+}
+
+void RootExecutor::execute(Evaluator& ev, const Eigen::MatrixXd& X, PreparedBatch& batch,
+                           std::span<RolloutResult> results) {
+  if (impl_->stopped) throw std::logic_error("RootExecutor: execute after shutdown");
+  const int ranks = impl_->session->size();
+  const std::int64_t seq = ++impl_->sequence;
+  Writer header;
+  header.put(seq);
+  header.put(batch.run);
+  header.put(batch.batch);
+  header.put(static_cast<std::int64_t>(X.rows()));
+  header.put(static_cast<std::int64_t>(X.cols()));
+  header.put_bytes(X.data(), sizeof(double) * static_cast<size_t>(X.size()));
+  std::vector<MPI_Request> sends(static_cast<size_t>(ranks - 1));
+  for (int w = 1; w < ranks; ++w)
+    check(MPI_Isend(header.bytes().data(), static_cast<int>(header.bytes().size()), MPI_BYTE, w,
+                    kBatch, MPI_COMM_WORLD, &sends[static_cast<size_t>(w - 1)]),
+          "Isend batch");
+
+  RangeCounter counter(0, batch.pairs());
+  std::vector<int> outstanding(static_cast<size_t>(ranks), 0);
+  int in_flight = 0;
+  auto send_order = [&](int w) {
+    std::int64_t order[3] = {seq, 0, 0};
+    int k0 = 0, k1 = 0;
+    if (!counter.take(batch.unit * impl_->worker_threads[static_cast<size_t>(w)], &k0, &k1)) return;
+    order[1] = k0;
+    order[2] = k1;
+    check(MPI_Send(order, sizeof order, MPI_BYTE, w, kWork, MPI_COMM_WORLD), "Send work");
+    ++outstanding[static_cast<size_t>(w)];
+    ++in_flight;
+  };
+  for (int round = 0; round < kPrefetch; ++round)
+    for (int w = 1; w < ranks; ++w) send_order(w);
+
+  // Rank 0's own threads pull from the same counter, in a thread of their own so this thread
+  // keeps answering the workers.
+  std::exception_ptr local_error;
+  std::thread local([&] {
+    try {
+      ev.run_pairs(
+          batch, [&](int* k0, int* k1) { return counter.take(batch.unit, k0, k1); }, results);
+    } catch (...) {
+      local_error = std::current_exception();
+    }
+  });
+  try {
+    Backoff backoff;
+    while (in_flight > 0) {
+      int flag = 0;
+      MPI_Status st;
+      check(MPI_Iprobe(MPI_ANY_SOURCE, kResult, MPI_COMM_WORLD, &flag, &st), "Iprobe");
+      if (!flag) {
+        backoff.wait();
+        continue;
+      }
+      backoff.reset();
+      const std::vector<char> buf = receive(st);
+      Reader rd(buf);
+      const auto got_seq = rd.get<std::int64_t>();
+      const auto k0 = rd.get<std::int64_t>(), k1 = rd.get<std::int64_t>();
+      if (got_seq != seq || k0 < 0 || k1 > batch.pairs() || k0 > k1)
+        throw std::runtime_error("MPI: rank " + std::to_string(st.MPI_SOURCE) +
+                                 " answered an order it was not given (protocol mismatch)");
+      for (std::int64_t k = k0; k < k1; ++k) results[static_cast<size_t>(k)] = get_result(&rd);
+      --outstanding[static_cast<size_t>(st.MPI_SOURCE)];
+      --in_flight;
+      send_order(st.MPI_SOURCE);
+    }
+    wait_polling(&sends);
+  } catch (...) {
+    local.join();
+    throw;
+  }
+  local.join();
+  if (local_error) std::rethrow_exception(local_error);
+}
+
+void serve(const Session& session, Evaluator& ev) {
+  PreparedBatch batch;
+  std::int64_t seq = -1;
+  std::vector<RolloutResult> results;
+  Eigen::MatrixXd X;
+  for (;;) {
+    const MPI_Status st = probe(0, MPI_ANY_TAG);
+    const std::vector<char> buf = receive(st);
+    if (st.MPI_TAG == kStop) return;
+    Reader rd(buf);
+    try {
+      if (st.MPI_TAG == kBatch) {
+        seq = rd.get<std::int64_t>();
+        const auto run = rd.get<std::uint64_t>(), index = rd.get<std::uint64_t>();
+        const auto rows = rd.get<std::int64_t>(), cols = rd.get<std::int64_t>();
+        X.resize(rows, cols);
+        rd.get_bytes(X.data(), sizeof(double) * static_cast<size_t>(X.size()));
+        batch = ev.prepare_batch(X, run, index);
+        results.assign(static_cast<size_t>(batch.pairs()), RolloutResult{});
+      } else if (st.MPI_TAG == kWork) {
+        const auto got_seq = rd.get<std::int64_t>();
+        const auto k0 = rd.get<std::int64_t>(), k1 = rd.get<std::int64_t>();
+        if (got_seq != seq || k0 < 0 || k1 > batch.pairs() || k0 > k1)
+          throw std::runtime_error("work order for a batch this rank does not hold");
+        RangeCounter counter(static_cast<int>(k0), static_cast<int>(k1));
+        ev.run_pairs(
+            batch, [&](int* a, int* b) { return counter.take(batch.unit, a, b); }, results);
+        Writer w;
+        w.put(seq);
+        w.put(k0);
+        w.put(k1);
+        for (std::int64_t k = k0; k < k1; ++k) put_result(&w, results[static_cast<size_t>(k)]);
+        check(MPI_Send(w.bytes().data(), static_cast<int>(w.bytes().size()), MPI_BYTE, 0, kResult,
+                       MPI_COMM_WORLD),
+              "Send result");
+      } else {
+        throw std::runtime_error("unknown message tag " + std::to_string(st.MPI_TAG));
+      }
+    } catch (const std::exception& e) {
+      std::cerr << "tuner (rank " << session.rank() << "): error: " << e.what() << "\n";
+      session.abort(1);
+    }
+  }
+}
+
+}  // namespace tuner::mpi
