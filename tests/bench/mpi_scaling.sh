@@ -5,7 +5,9 @@
 #   efficiency = T(1 process) / (2 * T(2 ranks))
 # for the tuning loop (summary.wall_time_s of result.json: from the first ask to the last
 # tell) and for the whole command (start-up, final scoring and files included).
-# Also prints the single-thread cost of one rollout (loop time / rollouts) for the model.
+# Also prints the single-thread cost of one rollout (loop time / rollouts) and the per-batch
+# overhead (a variant with 100 candidates of 2 ms rollouts on one scenario: loop time /
+# batches, i.e. optimizer step + checkpoint + messages + the tiny rollouts) for the model.
 # usage: tests/bench/mpi_scaling.sh [build/bin/tuner] [REPS]
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -16,9 +18,19 @@ export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 MPIRUN=(mpirun --bind-to none --mca btl_vader_single_copy_mechanism none)
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-one() {  # one LABEL CMD... -> appends "command_s loop_s rollouts" to $tmp/LABEL
-  local label=$1
-  shift
+python3 - "$JOB" > "$tmp/overhead.json" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+j["name"] = "mpi_overhead"
+j["scenarios"] = j["scenarios"][:1]
+j["optimizers"] = [{"type": "pso", "population": 100}]
+j["budget"] = {"evaluations": 2000}
+j["simulation"]["duration"] = 0.002
+print(json.dumps(j))
+PY
+one() {  # one LABEL JOB CMD... -> appends "command_s loop_s rollouts batches" to $tmp/LABEL
+  local label=$1 JOB=$2
+  shift 2
   local t0 t1
   t0=$(date +%s.%N)
   "$@" run "$JOB" --threads 1 --out "$tmp/runs" --json > "$tmp/out.json" 2> "$tmp/err.log" ||
@@ -30,26 +42,33 @@ out = json.load(open(sys.argv[1]))
 r = json.load(open(out["run_folder"] + "/result.json"))
 loop = sum(x["summary"]["wall_time_s"] for x in r["runs"])
 rollouts = sum(x["work"]["rollouts"] for x in r["runs"])
-print(float(sys.argv[3]) - float(sys.argv[2]), loop, rollouts)
+batches = sum(x["summary"]["batches"] for x in r["runs"])
+print(float(sys.argv[3]) - float(sys.argv[2]), loop, rollouts, batches)
 PY
 }
 for i in $(seq 1 "$REPS"); do
-  one p1 "$TUNER"
-  one np2 "${MPIRUN[@]}" -np 2 "$TUNER"
+  one p1 "$JOB" "$TUNER"
+  one np2 "$JOB" "${MPIRUN[@]}" -np 2 "$TUNER"
+  one o1 "$tmp/overhead.json" "$TUNER"
+  one o2 "$tmp/overhead.json" "${MPIRUN[@]}" -np 2 "$TUNER"
 done
-python3 - "$tmp/p1" "$tmp/np2" "$(nproc)" <<'PY'
+python3 - "$tmp" "$(nproc)" "$(cut -d' ' -f1-3 /proc/loadavg)" <<'PY'
 import statistics, sys
 def load(p):
     rows = [list(map(float, l.split())) for l in open(p)]
-    return [r[0] for r in rows], [r[1] for r in rows], rows[0][2]
-c1, l1, n = load(sys.argv[1])
-c2, l2, _ = load(sys.argv[2])
+    return [r[0] for r in rows], [r[1] for r in rows], rows[0][2], rows[0][3]
+t = sys.argv[1]
+c1, l1, n, _ = load(t + "/p1")
+c2, l2, _, _ = load(t + "/np2")
+_, o1, _, b = load(t + "/o1")
+_, o2, _, _ = load(t + "/o2")
 m = statistics.median
-print(f"job tests/bench/mpi_bench.json: {int(n)} rollouts of 2 s (RK4, dt 1 ms), {len(c1)} runs each, {sys.argv[3]} cores")
+print(f"job tests/bench/mpi_bench.json: {int(n)} rollouts of 2 s (RK4, dt 1 ms), {len(c1)} runs each, {sys.argv[2]} cores, load average {sys.argv[3]}")
 print(f"{'':28}{'1 process x 1 thread':>22}{'2 ranks x 1 thread':>20}{'efficiency':>12}")
 print(f"{'tuning loop (median s)':28}{m(l1):22.3f}{m(l2):20.3f}{m(l1) / (2 * m(l2)):12.1%}")
 print(f"{'whole command (median s)':28}{m(c1):22.3f}{m(c2):20.3f}{m(c1) / (2 * m(c2)):12.1%}")
 print(f"one rollout, 1 thread: {1000 * m(l1) / n:.2f} ms (loop time / rollouts)")
+print(f"per-batch overhead (100 candidates x 2 ms rollouts): {1000 * m(o1) / b:.2f} ms at 1 process, {1000 * m(o2) / b:.2f} ms at 2 ranks")
 print("loop times, 1 process:", " ".join(f"{x:.3f}" for x in l1))
 print("loop times, 2 ranks:  ", " ".join(f"{x:.3f}" for x in l2))
 PY

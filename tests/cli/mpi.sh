@@ -84,7 +84,7 @@ for np in 2 4; do
   echo "np $np: identical to 1 process"
 done
 # Two threads per rank on 2 ranks, RBF fitted for every evaluation.
-sed 's/"budget": { "evaluations": 96 }/"budget": { "evaluations": 24 }, "rbf_fit": { "mode": "every_evaluation" }/' "$JOB" > "$tmp/fit.json"
+sed 's/"budget": { "evaluations": 72 }/"budget": { "evaluations": 24 }, "rbf_fit": { "mode": "every_evaluation" }/' "$JOB" > "$tmp/fit.json"
 grep -q every_evaluation "$tmp/fit.json"
 "$TUNER" run "$tmp/fit.json" --threads 1 --out "$tmp/fit1" --json > "$tmp/fit1.json" 2>/dev/null
 "${MPIRUN[@]}" -np 2 "$TUNER" run "$tmp/fit.json" --threads 2 --out "$tmp/fit2" --json > "$tmp/fit2.json" 2> "$tmp/fit2.log" || { cat "$tmp/fit2.log"; exit 1; }
@@ -92,7 +92,7 @@ same_results "$(folder_of "$tmp/fit1.json")" "$(folder_of "$tmp/fit2.json")"
 echo "every_evaluation fit: identical"
 
 # 2. Kill rank 1 after a few checkpoints; the job stops with a clear error; resume.
-BUDGET=(--budget 360)
+BUDGET=(--budget 240)
 "$TUNER" run "$JOB" "${BUDGET[@]}" --threads 1 --out "$tmp/full" --json > "$tmp/full.json" 2>/dev/null
 full=$(folder_of "$tmp/full.json")
 "${MPIRUN[@]}" -np 2 "$TUNER" run "$JOB" "${BUDGET[@]}" --threads 1 --out "$tmp/dead" \

@@ -111,6 +111,10 @@ void expect_same_run(const RunResult& a, const RunResult& b) {
   EXPECT_EQ(a.tuning_cost, b.tuning_cost);
   EXPECT_EQ(a.validation_cost, b.validation_cost);
   EXPECT_EQ(a.stats.rollouts, b.stats.rollouts);
+  EXPECT_EQ(a.stats.candidates, b.stats.candidates);
+  EXPECT_EQ(a.stats.rollouts_stopped_early, b.stats.rollouts_stopped_early);
+  EXPECT_EQ(a.stats.simulated_seconds, b.stats.simulated_seconds);  // exact
+  EXPECT_EQ(a.stats.simulated_seconds_saved, b.stats.simulated_seconds_saved);
 }
 
 TEST(Campaign, BitIdenticalWhateverTheThreadCount) {
@@ -154,6 +158,16 @@ TEST(Campaign, ResumedRunIsBitIdenticalToUninterrupted) {
   const RunResult rest = run_tuning(ev_b, small_pso(), 5, 0, 24, resume);
   EXPECT_FALSE(rest.interrupted);
   expect_same_run(full, rest);
+}
+
+TEST(Campaign, WorkCountersOfARunDoNotDependOnEarlierRuns) {
+  // A campaign reuses one Evaluator; a resumed campaign starts the later runs on a fresh one.
+  const TuningProblem p = short_problem();
+  Evaluator reused(p, 2), fresh(p, 2);
+  (void)run_tuning(reused, small_pso(), 1, 0, 12);
+  const RunResult second = run_tuning(reused, small_pso(), 2, 1, 12);
+  const RunResult alone = run_tuning(fresh, small_pso(), 2, 1, 12);
+  expect_same_run(second, alone);
 }
 
 TEST(Campaign, EveryOptimizerTypeRunsOnTheSameBudget) {
