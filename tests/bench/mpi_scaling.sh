@@ -5,9 +5,10 @@
 #   efficiency = T(1 process) / (2 * T(2 ranks))
 # for the tuning loop (summary.wall_time_s of result.json: from the first ask to the last
 # tell) and for the whole command (start-up, final scoring and files included).
-# Also prints the single-thread cost of one rollout (loop time / rollouts) and the per-batch
-# overhead (a variant with 100 candidates of 2 ms rollouts on one scenario: loop time /
-# batches, i.e. optimizer step + checkpoint + messages + the tiny rollouts) for the model.
+# Also, for the scaling model (docs/mpi.md): the single-thread cost of one rollout (loop time /
+# rollouts), and the per-batch overhead t_o (optimizer step, aggregation, checkpoint; plus
+# messages at 2 ranks) from two variants with 2 ms rollouts and 100 candidates on 1 and on 2
+# scenarios: per batch t1 = t_o + 100 c and t2 = t_o + 200 c, so t_o = 2 t1 - t2.
 # usage: tests/bench/mpi_scaling.sh [build/bin/tuner] [REPS]
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -26,6 +27,13 @@ j["scenarios"] = j["scenarios"][:1]
 j["optimizers"] = [{"type": "pso", "population": 100}]
 j["budget"] = {"evaluations": 2000}
 j["simulation"]["duration"] = 0.002
+print(json.dumps(j))
+PY
+python3 - "$tmp/overhead.json" > "$tmp/overhead2.json" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+j["name"] = "mpi_overhead2"
+j["scenarios"] = [{"name": "nominal"}, {"name": "nominal_again"}]
 print(json.dumps(j))
 PY
 one() {  # one LABEL JOB CMD... -> appends "command_s loop_s rollouts batches" to $tmp/LABEL
@@ -51,6 +59,8 @@ for i in $(seq 1 "$REPS"); do
   one np2 "$JOB" "${MPIRUN[@]}" -np 2 "$TUNER"
   one o1 "$tmp/overhead.json" "$TUNER"
   one o2 "$tmp/overhead.json" "${MPIRUN[@]}" -np 2 "$TUNER"
+  one q1 "$tmp/overhead2.json" "$TUNER"
+  one q2 "$tmp/overhead2.json" "${MPIRUN[@]}" -np 2 "$TUNER"
 done
 python3 - "$tmp" "$(nproc)" "$(cut -d' ' -f1-3 /proc/loadavg)" <<'PY'
 import statistics, sys
@@ -62,13 +72,18 @@ c1, l1, n, _ = load(t + "/p1")
 c2, l2, _, _ = load(t + "/np2")
 _, o1, _, b = load(t + "/o1")
 _, o2, _, _ = load(t + "/o2")
+_, q1, _, _ = load(t + "/q1")
+_, q2, _, _ = load(t + "/q2")
 m = statistics.median
 print(f"job tests/bench/mpi_bench.json: {int(n)} rollouts of 2 s (RK4, dt 1 ms), {len(c1)} runs each, {sys.argv[2]} cores, load average {sys.argv[3]}")
 print(f"{'':28}{'1 process x 1 thread':>22}{'2 ranks x 1 thread':>20}{'efficiency':>12}")
 print(f"{'tuning loop (median s)':28}{m(l1):22.3f}{m(l2):20.3f}{m(l1) / (2 * m(l2)):12.1%}")
 print(f"{'whole command (median s)':28}{m(c1):22.3f}{m(c2):20.3f}{m(c1) / (2 * m(c2)):12.1%}")
 print(f"one rollout, 1 thread: {1000 * m(l1) / n:.2f} ms (loop time / rollouts)")
-print(f"per-batch overhead (100 candidates x 2 ms rollouts): {1000 * m(o1) / b:.2f} ms at 1 process, {1000 * m(o2) / b:.2f} ms at 2 ranks")
+print(f"fastest loop: {min(l1):.3f} s at 1 process, {min(l2):.3f} s at 2 ranks: efficiency {min(l1) / (2 * min(l2)):.1%}")
+for label, a, c in (("1 process", o1, q1), ("2 ranks", o2, q2)):
+    t1, t2 = 1000 * m(a) / b, 1000 * m(c) / b
+    print(f"per batch, {label}: {t1:.2f} ms (100 pairs), {t2:.2f} ms (200 pairs) of 2 ms rollouts -> t_o = {2 * t1 - t2:.2f} ms")
 print("loop times, 1 process:", " ".join(f"{x:.3f}" for x in l1))
 print("loop times, 2 ranks:  ", " ".join(f"{x:.3f}" for x in l2))
 PY

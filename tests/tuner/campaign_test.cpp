@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "short_problem.hpp"
 #include "tuner/campaign.hpp"
 #include "tuner/evaluator.hpp"
 #include "tuner/objective.hpp"
@@ -15,26 +16,6 @@
 
 namespace tuner {
 namespace {
-
-TuningProblem short_problem() {
-  TuningProblem p;
-  p.controller_type = "fosmc";
-  p.tuned = {"lambda_arm", "k_arm", "lambda_wheel"};
-  p.simulation.duration = 0.3;
-  Scenario nominal;
-  nominal.name = "nominal";
-  Scenario noisy;
-  noisy.name = "noise";
-  noisy.noise.joint_angle = 1e-3;
-  noisy.noise.joint_rate = 1e-2;
-  p.scenarios = {nominal, noisy};
-  Scenario payload;
-  payload.name = "payload";
-  payload.payload_mass = 0.3;
-  p.validation = {payload};
-  p.job_seed = 7;
-  return p;
-}
 
 OptimizerSpec small_pso() {
   OptimizerSpec s;

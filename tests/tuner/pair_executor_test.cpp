@@ -8,28 +8,13 @@
 #include <atomic>
 #include <mutex>
 
+#include "short_problem.hpp"
 #include "tuner/evaluator.hpp"
 #include "tuner/objective.hpp"
 #include "tuner/pair_executor.hpp"
 
 namespace tuner {
 namespace {
-
-TuningProblem short_problem() {
-  TuningProblem p;
-  p.controller_type = "fosmc";
-  p.tuned = {"lambda_arm", "k_arm", "lambda_wheel"};
-  p.simulation.duration = 0.2;
-  Scenario nominal;
-  nominal.name = "nominal";
-  Scenario noisy;
-  noisy.name = "noise";
-  noisy.noise.joint_angle = 1e-3;
-  noisy.noise.joint_rate = 1e-2;
-  p.scenarios = {nominal, noisy};
-  p.job_seed = 11;
-  return p;
-}
 
 Eigen::MatrixXd candidates(const Evaluator& ev, int n) {
   Eigen::MatrixXd X(ev.bounds().dimension(), n);
