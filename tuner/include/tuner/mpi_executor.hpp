@@ -13,8 +13,9 @@
 // returns, so a worker always has its next order queued while rank 0 answers. Ranges come
 // from one counter shared with rank 0's own threads (dynamic load balancing: a rank whose
 // rollouts stopped early asks again sooner). A result message carries its range and the
-// rollout results (about 330 bytes per pair), stored by pair index: arrival order never
-// changes a number. A worker's range is unit x its thread count pairs (PreparedBatch::unit).
+// rollout results (252 bytes per pair plus its stop message), stored by pair index: arrival
+// order never changes a number. A worker's range is PreparedBatch::unit x its thread count
+// pairs; kPrefetch = 2.
 //
 // Waiting. Every wait polls (MPI_Iprobe / MPI_Test) with a sleep backing off from 50 us to
 // 200 us, instead of Open MPI's blocking waits that spin a core: a rank's idle thread must not
