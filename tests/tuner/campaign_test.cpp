@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "short_problem.hpp"
 #include "tuner/campaign.hpp"
 #include "tuner/evaluator.hpp"
 #include "tuner/objective.hpp"
@@ -15,26 +16,6 @@
 
 namespace tuner {
 namespace {
-
-TuningProblem short_problem() {
-  TuningProblem p;
-  p.controller_type = "fosmc";
-  p.tuned = {"lambda_arm", "k_arm", "lambda_wheel"};
-  p.simulation.duration = 0.3;
-  Scenario nominal;
-  nominal.name = "nominal";
-  Scenario noisy;
-  noisy.name = "noise";
-  noisy.noise.joint_angle = 1e-3;
-  noisy.noise.joint_rate = 1e-2;
-  p.scenarios = {nominal, noisy};
-  Scenario payload;
-  payload.name = "payload";
-  payload.payload_mass = 0.3;
-  p.validation = {payload};
-  p.job_seed = 7;
-  return p;
-}
 
 OptimizerSpec small_pso() {
   OptimizerSpec s;
@@ -112,6 +93,7 @@ void expect_same_run(const RunResult& a, const RunResult& b) {
   EXPECT_EQ(a.validation_cost, b.validation_cost);
   EXPECT_EQ(a.stats.candidates, b.stats.candidates);
   EXPECT_EQ(a.stats.rollouts, b.stats.rollouts);
+  EXPECT_EQ(a.stats.candidates, b.stats.candidates);
   EXPECT_EQ(a.stats.rollouts_stopped_early, b.stats.rollouts_stopped_early);
   EXPECT_EQ(a.stats.simulated_seconds, b.stats.simulated_seconds);  // exact
   EXPECT_EQ(a.stats.simulated_seconds_saved, b.stats.simulated_seconds_saved);
@@ -158,6 +140,16 @@ TEST(Campaign, ResumedRunIsBitIdenticalToUninterrupted) {
   const RunResult rest = run_tuning(ev_b, small_pso(), 5, 0, 24, resume);
   EXPECT_FALSE(rest.interrupted);
   expect_same_run(full, rest);
+}
+
+TEST(Campaign, WorkCountersOfARunDoNotDependOnEarlierRuns) {
+  // A campaign reuses one Evaluator; a resumed campaign starts the later runs on a fresh one.
+  const TuningProblem p = short_problem();
+  Evaluator reused(p, 2), fresh(p, 2);
+  (void)run_tuning(reused, small_pso(), 1, 0, 12);
+  const RunResult second = run_tuning(reused, small_pso(), 2, 1, 12);
+  const RunResult alone = run_tuning(fresh, small_pso(), 2, 1, 12);
+  expect_same_run(second, alone);
 }
 
 TEST(Campaign, EveryOptimizerTypeRunsOnTheSameBudget) {

@@ -11,3 +11,7 @@ target_link_libraries(tuner PRIVATE tuner::jobs tuner::results tuner::engine tun
   tuner::plant CLI11::CLI11 nlohmann_json::nlohmann_json SQLiteCpp PkgConfig::HTTPLIB
   Threads::Threads)
 target_compile_definitions(tuner PRIVATE TUNER_VERSION="${PROJECT_VERSION}")
+if(TUNER_WITH_MPI)
+  target_link_libraries(tuner PRIVATE tuner::mpi)
+  target_compile_definitions(tuner PRIVATE TUNER_WITH_MPI=1)
+endif()

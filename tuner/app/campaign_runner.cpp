@@ -50,7 +50,10 @@ CampaignOutcome run_campaign(const PreparedJob& pj, const fs::path& folder,
     out.resumed = true;
   }
 
-  tuner::Evaluator evaluator(pj.problem, job.threads);
+  std::unique_ptr<tuner::Evaluator> own;
+  if (control.evaluator == nullptr)
+    own = std::make_unique<tuner::Evaluator>(pj.problem, job.threads);
+  tuner::Evaluator& evaluator = control.evaluator ? *control.evaluator : *own;
   if (control.on_start) control.on_start(evaluator);
 
   json completed = checkpoint.value("completed", json::array());

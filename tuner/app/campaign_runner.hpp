@@ -59,6 +59,8 @@ struct CampaignControl {
   /// Once, after the evaluator is built (before the first batch).
   std::function<void(const tuner::Evaluator&)> on_start;
   std::string command;  ///< provenance: the command that started the campaign
+  /// Evaluator to use (e.g. one with an MPI pair executor attached); null: build one.
+  tuner::Evaluator* evaluator = nullptr;
 };
 
 struct CampaignOutcome {

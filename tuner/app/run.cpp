@@ -18,6 +18,7 @@
 
 #include "campaign_runner.hpp"
 #include "cli_common.hpp"
+#include "distributed.hpp"
 #include "outputs.hpp"
 
 namespace tuner_cli {
@@ -85,22 +86,53 @@ class ProgressPrinter {
 }  // namespace
 
 int run_job(const RunOptions& opt) {
-  const json given = read_json_file(opt.job_path);
-  const PreparedJob pj =
-      prepare_job(given, opt.job_path, {opt.threads, opt.seed, opt.budget, opt.out_dir});
-  const jobs::JobSpec& job = pj.job;
-
-  // Run folder: new, or the one being resumed.
+  // Under mpirun every rank runs this set-up (parse the job, build the Evaluator); rank 0 alone
+  // touches the run folder and runs the campaign. A failure on any rank is reported in the
+  // handshake, so that no rank waits for another (distributed.hpp).
+  const std::unique_ptr<Distributed> dist = Distributed::start_if_launched();
+  const bool root = !dist || dist->is_root();
+  PreparedJob pj;
   fs::path folder;
-  if (!opt.resume_dir.empty()) {
-    folder = opt.resume_dir;
-    const fs::path cp = folder / "checkpoint.json";
-    if (!fs::exists(cp))
-      throw std::runtime_error("cannot resume: " + cp.string() + " does not exist");
-  } else {
-    folder = make_run_folder(job.outputs.dir, job.name);
-    write_job_files(pj, folder);
+  std::unique_ptr<tuner::Evaluator> evaluator_owner;
+  std::exception_ptr failure;
+  try {
+    const json given = read_json_file(opt.job_path);
+    pj = prepare_job(given, opt.job_path, {opt.threads, opt.seed, opt.budget, opt.out_dir});
+    // Run folder: new, or the one being resumed.
+    if (root && !opt.resume_dir.empty()) {
+      folder = opt.resume_dir;
+      const fs::path cp = folder / "checkpoint.json";
+      if (!fs::exists(cp))
+        throw std::runtime_error("cannot resume: " + cp.string() + " does not exist");
+    } else if (root) {
+      folder = make_run_folder(pj.job.outputs.dir, pj.job.name);
+      write_job_files(pj, folder);
+    }
+    evaluator_owner = std::make_unique<tuner::Evaluator>(pj.problem, pj.job.threads);
+  } catch (...) {
+    if (!dist) throw;
+    failure = std::current_exception();
   }
+  if (dist) {
+    if (!dist->handshake(failure, pj.hash,
+                         evaluator_owner ? evaluator_owner->threads_used() : 0))
+      return 1;  // another rank failed; rank 0 reports it
+    if (!root) {
+      dist->serve(*evaluator_owner);
+      return 0;
+    }
+    dist->attach(*evaluator_owner);
+  }
+  const jobs::JobSpec& job = pj.job;
+  const std::string launcher =
+      dist ? "mpirun -np " + std::to_string(dist->ranks()) + " " : std::string();
+  const std::string resume_hint =
+      launcher + "tuner run " + opt.job_path + " --resume " + folder.string();
+  if (dist)
+    dist->set_termination_message(
+        "tuner: terminated by the MPI launcher (a rank died, or the job was cancelled); the run "
+        "folder keeps the checkpoint of the last finished batch. Resume with:\n  " +
+        resume_hint + "\n");
   std::cerr << "tuner: run folder " << folder.string() << "\n";
 
   g_stop = false;
@@ -109,13 +141,16 @@ int run_job(const RunOptions& opt) {
   CampaignControl control;
   control.stop = &g_stop;
   control.command = opt.command;
+  control.evaluator = evaluator_owner.get();
   control.on_start = [&](const tuner::Evaluator& evaluator) {
     std::cerr << "tuner: " << pj.problem.controller_type << ", " << evaluator.bounds().dimension()
               << " tuned parameters, " << pj.problem.scenarios.size() << " tuning + "
               << pj.problem.validation.size() << " held-out scenarios, " << job.optimizers.size()
               << " optimizer(s) x " << job.seeds.size() << " seed(s), budget "
               << job.budget.evaluations << " evaluations each, " << evaluator.threads_used()
-              << " thread(s)\n";
+              << " thread(s)";
+    if (dist) std::cerr << " x " << dist->ranks() << " MPI ranks";
+    std::cerr << "\n";
   };
   control.on_progress = [&](const tuner::Progress& p, int run, int runs) {
     progress.update(p, run, runs);
@@ -130,8 +165,8 @@ int run_job(const RunOptions& opt) {
   }
   std::signal(SIGINT, previous);
   if (outcome.interrupted) {
-    std::cerr << "tuner: interrupted; the run folder keeps a checkpoint. Resume with:\n  tuner run "
-              << opt.job_path << " --resume " << folder.string() << "\n";
+    std::cerr << "tuner: interrupted; the run folder keeps a checkpoint. Resume with:\n  "
+              << resume_hint << "\n";
     return 130;
   }
   const json& completed = outcome.completed;

@@ -72,16 +72,6 @@ EvaluationStats stats_from_json(const json& j) {
   return s;
 }
 
-// *a += b, field by field.
-void add_stats(EvaluationStats* a, const EvaluationStats& b) {
-  a->candidates += b.candidates;
-  a->rollouts += b.rollouts;
-  a->rollouts_stopped_early += b.rollouts_stopped_early;
-  a->rollouts_abandoned += b.rollouts_abandoned;
-  a->rollouts_skipped += b.rollouts_skipped;
-  a->simulated_seconds += b.simulated_seconds;
-  a->simulated_seconds_saved += b.simulated_seconds_saved;
-}
 
 }  // namespace
 
