@@ -31,6 +31,18 @@ nlohmann::json fingerprint(const PsoOptions& o) {
           {"boundary", static_cast<int>(o.boundary)}};
 }
 
+// One coordinate of the velocity update (unit box); pso_velocity() and the swarm update share
+// it, so the equations live here only.
+inline double velocity_coeff(InertiaForm form, double w, double c1, double c2, double r1, double r2,
+                             double v, double x, double pb, double gb) {
+  const double attraction = c1 * r1 * (pb - x) + c2 * r2 * (gb - x);
+  // Seed eq. 6: v(m+1) = v(m) + c1 rand1 (pb - x) + c2 rand2 (gb - x);
+  // seed eq. 9: v(m+1)' = w v(m+1).
+  if (form == InertiaForm::kSeedEq9) return w * (v + attraction);
+  // Shi & Eberhart (1998): v(m+1) = w v(m) + c1 rand1 (pb - x) + c2 rand2 (gb - x).
+  return w * v + attraction;
+}
+
 }  // namespace
 
 bool PsoOptions::IsValid(std::string* why) const {
@@ -76,15 +88,10 @@ Eigen::VectorXd pso_velocity(InertiaForm form, double w, double c1, double c2,
                              const Eigen::VectorXd& r1, const Eigen::VectorXd& r2,
                              const Eigen::VectorXd& v, const Eigen::VectorXd& x,
                              const Eigen::VectorXd& pb, const Eigen::VectorXd& gb) {
-  const Eigen::VectorXd attraction =
-      (c1 * r1.array() * (pb - x).array() + c2 * r2.array() * (gb - x).array()).matrix();
-  if (form == InertiaForm::kSeedEq9) {
-    // Seed eq. 6: v(m+1) = v(m) + c1 rand1 (pb - x) + c2 rand2 (gb - x);
-    // seed eq. 9: v(m+1)' = w v(m+1).
-    return w * (v + attraction);
-  }
-  // Shi & Eberhart (1998): v(m+1) = w v(m) + c1 rand1 (pb - x) + c2 rand2 (gb - x).
-  return w * v + attraction;
+  Eigen::VectorXd out(v.size());
+  for (Eigen::Index j = 0; j < v.size(); ++j)
+    out[j] = velocity_coeff(form, w, c1, c2, r1[j], r2[j], v[j], x[j], pb[j], gb[j]);
+  return out;
 }
 
 PsoOptimizer::PsoOptimizer(Bounds bounds, PsoOptions options)
@@ -134,44 +141,46 @@ void PsoOptimizer::compute_pending() {
   pending_count_ = std::min<std::int64_t>(n, budget() - progress_.evaluations);
   pending_x_ = x_;
   pending_v_ = v_;
-  const int m = progress_.iterations;  // iteration being produced
-  if (m == 0) {
-    pending_ = true;
-    return;  // the initial swarm
-  }
-  const double w = inertia_for_iteration(m);
-  const Eigen::VectorXd gb = pb_x_.col(gbest_);
-  Eigen::VectorXd r1(d), r2(d);
-  for (Eigen::Index i = 0; i < pending_count_; ++i) {
-    common::Rng rng(
-        common::stream_key({options_.seed, options_.run_index, kTagPso, kTagMove,
-                            static_cast<std::uint64_t>(m), static_cast<std::uint64_t>(i)}));
-    for (int j = 0; j < d; ++j) {
-      r1[j] = rng.uniform();
-      r2[j] = rng.uniform();
-    }
-    Eigen::VectorXd v = pso_velocity(options_.form, w, options_.c1, options_.c2, r1, r2, v_.col(i),
-                                     x_.col(i), pb_x_.col(i), gb);
-    Eigen::VectorXd x = x_.col(i);
-    for (int j = 0; j < d; ++j) {
-      // Velocity clamp, then seed eq. 7: x(m+1) = x(m) + v(m+1) (the velocity after eq. 9).
-      v[j] = std::clamp(v[j], -options_.vmax, options_.vmax);
-      double xj = x[j] + v[j];
-      if (xj < 0.0 || xj > 1.0) {
-        if (options_.boundary == BoundaryRule::kReflect) {
-          xj = xj < 0.0 ? -xj : 2.0 - xj;
-          v[j] = -v[j];
-          xj = std::clamp(xj, 0.0, 1.0);
-        } else {
-          xj = std::clamp(xj, 0.0, 1.0);
-          v[j] = 0.0;
+  const int m = progress_.iterations;  // iteration being produced; 0 = the initial swarm
+  if (m > 0) {
+    // In place, no temporaries: this loop is the optimizer's whole per-evaluation cost.
+    const double w = inertia_for_iteration(m);
+    const double vmax = options_.vmax;
+    const bool reflect = options_.boundary == BoundaryRule::kReflect;
+    const double* gb = pb_x_.col(gbest_).data();
+    for (Eigen::Index i = 0; i < pending_count_; ++i) {
+      common::Rng rng(
+          common::stream_key({options_.seed, options_.run_index, kTagPso, kTagMove,
+                              static_cast<std::uint64_t>(m), static_cast<std::uint64_t>(i)}));
+      const double* x = x_.col(i).data();
+      const double* v = v_.col(i).data();
+      const double* pb = pb_x_.col(i).data();
+      double* x_new = pending_x_.col(i).data();
+      double* v_new = pending_v_.col(i).data();
+      for (int j = 0; j < d; ++j) {
+        const double r1 = rng.uniform();
+        const double r2 = rng.uniform();
+        // Velocity clamp, then seed eq. 7: x(m+1) = x(m) + v(m+1) (the velocity after eq. 9).
+        double vj = std::clamp(velocity_coeff(options_.form, w, options_.c1, options_.c2, r1, r2,
+                                              v[j], x[j], pb[j], gb[j]),
+                               -vmax, vmax);
+        double xj = x[j] + vj;
+        if (xj < 0.0 || xj > 1.0) {
+          if (reflect) {
+            xj = xj < 0.0 ? -xj : 2.0 - xj;
+            vj = -vj;
+            xj = std::clamp(xj, 0.0, 1.0);
+          } else {
+            xj = std::clamp(xj, 0.0, 1.0);
+            vj = 0.0;
+          }
         }
+        x_new[j] = xj;
+        v_new[j] = vj;
       }
-      x[j] = xj;
     }
-    pending_x_.col(i) = x;
-    pending_v_.col(i) = v;
   }
+  from_unit_into(bounds_, pending_x_.leftCols(pending_count_), &pending_real_);
   pending_ = true;
 }
 
@@ -179,19 +188,15 @@ void PsoOptimizer::ask(Eigen::MatrixXd* candidates) {
   if (done()) throw std::logic_error("PSO: ask() called after done()");
   start_clock();
   if (!pending_) compute_pending();
-  candidates->resize(dimension(), pending_count_);
-  for (Eigen::Index i = 0; i < pending_count_; ++i)
-    candidates->col(i) = from_unit(bounds_, pending_x_.col(i));
+  *candidates = pending_real_;
 }
 
 void PsoOptimizer::tell(const Eigen::VectorXd& costs_in) {
   if (!pending_) throw std::logic_error("PSO: tell() without a pending ask()");
   const Eigen::VectorXd costs = checked_costs(costs_in, pending_count_);
-  Eigen::MatrixXd real(dimension(), pending_count_);
   for (Eigen::Index i = 0; i < pending_count_; ++i) {
     x_.col(i) = pending_x_.col(i);
     v_.col(i) = pending_v_.col(i);
-    real.col(i) = from_unit(bounds_, x_.col(i));
     if (costs[i] < pb_cost_[i]) {
       pb_cost_[i] = costs[i];
       pb_x_.col(i) = x_.col(i);
@@ -200,7 +205,7 @@ void PsoOptimizer::tell(const Eigen::VectorXd& costs_in) {
   for (int i = 0; i < options_.population; ++i)
     if (pb_cost_[i] < pb_cost_[gbest_]) gbest_ = i;
   pending_ = false;
-  progress_.record(real, costs);
+  progress_.record(pending_real_, costs);
   ++progress_.iterations;
   stop_clock();
   check_termination();

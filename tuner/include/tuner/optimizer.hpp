@@ -116,6 +116,35 @@ inline Eigen::VectorXd to_unit(const Bounds& b, const Eigen::VectorXd& x) {
   return u;
 }
 
+/// One coordinate of from_unit: u_j (clamped to [0,1]) -> x_j in [lower_j, upper_j].
+/// j: 0 <= j < b.dimension(), not checked (the hot path of from_unit_into).
+inline double from_unit_coeff(const Bounds& b, int j, double u) {
+  const double t = std::clamp(u, 0.0, 1.0);
+  // The corners exactly, whatever the rounding of the map.
+  if (t == 0.0) return b.lower[j];
+  if (t == 1.0) return b.upper[j];
+  double v;
+  if (b.is_log(j)) {
+    const double ll = std::log(b.lower[j]);
+    v = std::exp(ll + t * (std::log(b.upper[j]) - ll));
+  } else {
+    v = b.lower[j] + t * (b.upper[j] - b.lower[j]);
+  }
+  return std::clamp(v, b.lower[j], b.upper[j]);
+}
+
+/// from_unit without allocation: the columns of `u` (d x n) into the columns of `*x` (resized
+/// to d x n; must not alias u). Throws std::invalid_argument if u has not d rows.
+inline void from_unit_into(const Bounds& b, const Eigen::Ref<const Eigen::MatrixXd>& u,
+                           Eigen::MatrixXd* x) {
+  if (u.rows() != b.lower.size())
+    throw std::invalid_argument("from_unit: expected " + std::to_string(b.lower.size()) +
+                                " entries, got " + std::to_string(u.rows()));
+  x->resize(u.rows(), u.cols());
+  for (Eigen::Index i = 0; i < u.cols(); ++i)
+    for (int j = 0; j < b.dimension(); ++j) (*x)(j, i) = from_unit_coeff(b, j, u(j, i));
+}
+
 /// Unit box -> real parameter. u: size d, clamped to [0,1] first; the result lies in the box,
 /// and u_j = 0 / 1 give lower_j / upper_j exactly.
 inline Eigen::VectorXd from_unit(const Bounds& b, const Eigen::VectorXd& u) {
@@ -123,21 +152,7 @@ inline Eigen::VectorXd from_unit(const Bounds& b, const Eigen::VectorXd& u) {
     throw std::invalid_argument("from_unit: expected " + std::to_string(b.lower.size()) +
                                 " entries, got " + std::to_string(u.size()));
   Eigen::VectorXd x(u.size());
-  for (int j = 0; j < b.dimension(); ++j) {
-    const double t = std::clamp(u[j], 0.0, 1.0);
-    if (t == 0.0 || t == 1.0) {  // the corners exactly, whatever the rounding of the map
-      x[j] = t == 0.0 ? b.lower[j] : b.upper[j];
-      continue;
-    }
-    double v;
-    if (b.is_log(j)) {
-      const double ll = std::log(b.lower[j]);
-      v = std::exp(ll + t * (std::log(b.upper[j]) - ll));
-    } else {
-      v = b.lower[j] + t * (b.upper[j] - b.lower[j]);
-    }
-    x[j] = std::clamp(v, b.lower[j], b.upper[j]);
-  }
+  for (int j = 0; j < b.dimension(); ++j) x[j] = from_unit_coeff(b, j, u[j]);
   return x;
 }
 

@@ -130,6 +130,7 @@ class PsoOptimizer final : public Optimizer {
   // Pending batch (between ask and tell); recomputed from the committed state, never saved.
   bool pending_ = false;
   Eigen::MatrixXd pending_x_, pending_v_;
+  Eigen::MatrixXd pending_real_;  // pending_x_ in real space, d x pending_count_
   Eigen::Index pending_count_ = 0;
 };
 
