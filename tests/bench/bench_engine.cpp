@@ -26,9 +26,13 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdint>
+#include <ctime>
 #include <stdexcept>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -204,13 +208,27 @@ struct RolloutFixture {
   }
 };
 
-double timed_batch(tuner::Evaluator& ev, const Eigen::MatrixXd& X) {
+/// Process CPU time (all threads), s.
+double process_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+struct BatchTime {
+  double wall_s = 0.0;
+  double cpu_s = 0.0;  ///< process CPU over all threads (incl. TBB workers spinning)
+};
+
+BatchTime timed_batch(tuner::Evaluator& ev, const Eigen::MatrixXd& X) {
   Eigen::VectorXd costs;
+  const double c0 = process_cpu_seconds();
   const auto t0 = std::chrono::steady_clock::now();
   ev.evaluate(X, 0, 0, &costs);
   const auto t1 = std::chrono::steady_clock::now();
+  const double c1 = process_cpu_seconds();
   benchmark::DoNotOptimize(costs.data());
-  return std::chrono::duration<double>(t1 - t0).count();
+  return {std::chrono::duration<double>(t1 - t0).count(), c1 - c0};
 }
 
 double median(std::vector<double> v) {
@@ -246,11 +264,67 @@ BENCHMARK(BM_EvaluatorBatch)
 void BM_EvaluatorEfficiency(benchmark::State& st) {
   RolloutFixture& f = RolloutFixture::get();
   if (f.parallel.threads_used() != 2) st.SkipWithError("TBB cannot run 2 threads");
+  std::vector<double> t1, t2, cpu1, cpu2;
+  for (auto _ : st) {
+    for (int k = 0; k < kEfficiencyPairs; ++k) {
+      const BatchTime a = timed_batch(f.serial, f.X);
+      const BatchTime b = timed_batch(f.parallel, f.X);
+      t1.push_back(a.wall_s);
+      cpu1.push_back(a.cpu_s);
+      t2.push_back(b.wall_s);
+      cpu2.push_back(b.cpu_s);
+    }
+  }
+  const double m1 = median(t1), m2 = median(t2);
+  st.counters["t1_s"] = m1;
+  st.counters["t2_s"] = m2;
+  st.counters["efficiency"] = m1 / (2.0 * m2);
+  // CPU seconds spent at 2 threads per CPU second at 1 thread: 1 = no extra work from going
+  // parallel. Unlike the wall-clock efficiency it is hardly affected by other load.
+  st.counters["work_ratio"] = median(cpu2) / median(cpu1);
+}
+BENCHMARK(BM_EvaluatorEfficiency)->Unit(benchmark::kSecond)->UseRealTime()->Iterations(1);
+
+// Control: the machine's own 2-thread ceiling on pure arithmetic (no memory traffic, no TBB,
+// no allocation): 400 equal chunks of libm work handed out to 1 or 2 std::threads, alternated
+// like above. Evaluator efficiency close to this ceiling means the loss is the machine's (other
+// load, shared core resources), not the evaluator's.
+constexpr int kCeilingChunks = 400;
+constexpr int kCeilingChunkLength = 100000;
+
+double ceiling_chunk(int c) {
+  double acc = 0.0;
+  for (int k = 0; k < kCeilingChunkLength; ++k) acc += std::sin(1e-3 * k + c);
+  return acc;
+}
+
+double timed_ceiling(int threads) {
+  std::vector<double> out(static_cast<size_t>(threads), 0.0);
+  const auto t0 = std::chrono::steady_clock::now();
+  std::atomic<int> next{0};  // dynamic hand-out, like TBB's work stealing
+  auto work = [&](int t) {
+    double acc = 0.0;
+    for (int c = next++; c < kCeilingChunks; c = next++) acc += ceiling_chunk(c);
+    out[static_cast<size_t>(t)] = acc;
+  };
+  if (threads == 1) {
+    work(0);
+  } else {
+    std::thread helper(work, 1);
+    work(0);
+    helper.join();
+  }
+  const auto t1 = std::chrono::steady_clock::now();
+  benchmark::DoNotOptimize(out.data());
+  return std::chrono::duration<double>(t1 - t0).count();
+}
+
+void BM_MachineCeiling(benchmark::State& st) {
   std::vector<double> t1, t2;
   for (auto _ : st) {
     for (int k = 0; k < kEfficiencyPairs; ++k) {
-      t1.push_back(timed_batch(f.serial, f.X));
-      t2.push_back(timed_batch(f.parallel, f.X));
+      t1.push_back(timed_ceiling(1));
+      t2.push_back(timed_ceiling(2));
     }
   }
   const double m1 = median(t1), m2 = median(t2);
@@ -258,7 +332,7 @@ void BM_EvaluatorEfficiency(benchmark::State& st) {
   st.counters["t2_s"] = m2;
   st.counters["efficiency"] = m1 / (2.0 * m2);
 }
-BENCHMARK(BM_EvaluatorEfficiency)->Unit(benchmark::kSecond)->UseRealTime()->Iterations(1);
+BENCHMARK(BM_MachineCeiling)->Unit(benchmark::kSecond)->UseRealTime()->Iterations(1);
 
 }  // namespace
 

@@ -40,6 +40,29 @@ TEST(Bounds, UnitMapLinearAndLogClosedForms) {
   EXPECT_THROW(to_unit(b, Eigen::Vector2d(0, 1)), std::invalid_argument);
 }
 
+TEST(Bounds, FromUnitIntoMapsEveryColumnLikeTheClosedForms) {
+  Bounds b{Eigen::Vector3d(-2, 1e-3, 5), Eigen::Vector3d(6, 1e3, 7), {false, true, false}};
+  Eigen::MatrixXd u(3, 4);
+  u.col(0).setZero();
+  u.col(1).setOnes();
+  u.col(2).setConstant(0.5);
+  u.col(3) << -0.3, 1.7, 0.25;  // clamped, clamped, interior
+  Eigen::MatrixXd x;
+  from_unit_into(b, u, &x);
+  ASSERT_EQ(x.rows(), 3);
+  ASSERT_EQ(x.cols(), 4);
+  EXPECT_EQ(Eigen::VectorXd(x.col(0)), b.lower);  // corners exactly
+  EXPECT_EQ(Eigen::VectorXd(x.col(1)), b.upper);
+  EXPECT_NEAR(x(0, 2), 2.0, kMapTol);
+  EXPECT_NEAR(x(1, 2), 1.0, kMapTol);  // geometric mean of 1e-3 and 1e3
+  EXPECT_NEAR(x(2, 2), 6.0, kMapTol);
+  EXPECT_EQ(x(0, 3), -2.0);
+  EXPECT_EQ(x(1, 3), 1e3);
+  EXPECT_NEAR(x(2, 3), 5.5, kMapTol);
+  for (int i = 0; i < 4; ++i) EXPECT_TRUE(bit_equal(x.col(i), from_unit(b, u.col(i))));
+  EXPECT_THROW(from_unit_into(b, Eigen::MatrixXd::Zero(2, 3), &x), std::invalid_argument);
+}
+
 TEST(Bounds, IsValidNamesTheField) {
   std::string why;
   Bounds b{Eigen::Vector2d(0, 0), Eigen::Vector2d(1, 1), {false, true}};
