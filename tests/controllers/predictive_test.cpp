@@ -17,22 +17,9 @@
 #include "controllers/ukf.hpp"
 #include "plant/model.hpp"
 
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-// Counting global allocator of this test executable (behaviour unchanged).
-void* operator new(std::size_t n) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
+// The counting operator new of this executable is defined by runtime_test.cpp
+// (tests/support/counting_new.hpp).
+#include "../support/allocation_counter.hpp"
 
 namespace {
 
@@ -353,7 +340,9 @@ TEST(UnicycleNmpcTest, ZeroErrorGivesTheReferenceInputsAndIterationsReduceTheCos
     const auto r = nmpc.solve(s0, Eigen::Vector2d(0.5, -0.5), ref, iterations, 50);
     ASSERT_TRUE(r.ok);
     EXPECT_LT(r.cost, r.initial_cost);
-    if (iterations > 1) EXPECT_LE(r.cost, previous * (1 + 1e-12));
+    if (iterations > 1) {
+      EXPECT_LE(r.cost, previous * (1 + 1e-12));
+    }
     previous = r.cost;
   }
 }
@@ -371,7 +360,9 @@ TEST_P(PredictiveControllerTest, ParametersAreWellFormedAndHorizonsAreSettings) 
       EXPECT_LT(p.lower, p.upper) << p.name;
       EXPECT_GE(p.default_value, p.lower) << p.name;
       EXPECT_LE(p.default_value, p.upper) << p.name;
-      if (p.log_scale) EXPECT_GT(p.lower, 0.0) << p.name;
+      if (p.log_scale) {
+        EXPECT_GT(p.lower, 0.0) << p.name;
+      }
       EXPECT_FALSE(p.unit.empty()) << p.name;
       EXPECT_EQ(p.name.find("horizon"), std::string::npos) << p.name;
     }
@@ -431,14 +422,14 @@ TEST_P(PredictiveControllerTest, ComputeDoesNotAllocate) {
   plant::VecV tau;
   in.base = circle.sample(0.0);
   c->compute(*s, in, tau);
-  const long before = g_allocations.load();
+  const long before = test_support::allocation_count();
   for (int k = 1; k < 200; ++k) {
     in.t = k * 1e-3;
     in.base = circle.sample(in.t);  // the base MPC model changes with the reference
     in.q(0) += 1e-4;
     c->compute(*s, in, tau);
   }
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(test_support::allocation_count() - before, 0);
 }
 
 INSTANTIATE_TEST_SUITE_P(Predictive, PredictiveControllerTest,

@@ -4,17 +4,10 @@
 // Thread safety: the counter is atomic.
 #pragma once
 
-#include <atomic>
 #include <cstdlib>
 #include <new>
 
-namespace test_support {
-inline std::atomic<long> g_allocations{0};
-/// operator new calls since the program started.
-inline long allocation_count() {
-  return g_allocations.load();
-}
-}  // namespace test_support
+#include "allocation_counter.hpp"
 
 // GCC 12 flags free() of memory from the replaced operator new when it inlines both
 // (-Wmismatched-new-delete); here malloc/free are the matching pair by construction.
