@@ -239,12 +239,11 @@ ControllerSettings parse_controller_settings(const json& s, double control_perio
   out.fractional.h = control_period;
   if (s.is_null()) return out;
   if (!s.is_object()) bad(pointer, "must be an object" + got(s));
-  only_keys(
-      s,
-      {"rbf", "surface", "switching", "fractional", "friction_compensation", "wheel_acceleration",
-       "feedforward", "fuzzy_kp_rules", "fuzzy_ki_rules", "fuzzy_kd_rules", "torque", "mpc",
-       "aukf"},
-      pointer);
+  only_keys(s,
+            {"rbf", "surface", "switching", "fractional", "friction_compensation",
+             "wheel_acceleration", "feedforward", "fuzzy_kp_rules", "fuzzy_ki_rules",
+             "fuzzy_kd_rules", "torque", "mpc", "aukf"},
+            pointer);
   if (s.contains("rbf")) {
     const json& rbf = s["rbf"];
     const std::string rp = pointer + "/rbf";
@@ -295,8 +294,8 @@ ControllerSettings parse_controller_settings(const json& s, double control_perio
               fp);
     FractionalSettings& fs = out.fractional;
     if (f.contains("method"))
-      fs.method = static_cast<FractionalSettings::Method>(choice_at(
-          f, "method", {"grunwald_letnikov", "oustaloup", "sum_of_exponentials"}, fp));
+      fs.method = static_cast<FractionalSettings::Method>(
+          choice_at(f, "method", {"grunwald_letnikov", "oustaloup", "sum_of_exponentials"}, fp));
     if (f.contains("soe_tolerance")) fs.soe_tolerance = number_at(f, "soe_tolerance", fp);
     if (f.contains("memory_length")) fs.memory_length = integer_at(f, "memory_length", fp);
     if (f.contains("omega_low")) fs.omega_low = number_at(f, "omega_low", fp);
@@ -336,10 +335,10 @@ ControllerSettings parse_controller_settings(const json& s, double control_perio
   auto integer = [](const json& o, const char* k, const std::string& p, int* v) {
     if (o.contains(k)) *v = integer_at(o, k, p);
   };
-  if (const json* o = section("mpc", {"horizon", "step", "qp_max_iterations",
-                                      "gauss_newton_iterations", "max_speed_correction",
-                                      "max_yaw_rate_correction", "max_joint_acceleration",
-                                      "max_base_acceleration", "max_base_angular_acceleration"})) {
+  if (const json* o = section(
+          "mpc", {"horizon", "step", "qp_max_iterations", "gauss_newton_iterations",
+                  "max_speed_correction", "max_yaw_rate_correction", "max_joint_acceleration",
+                  "max_base_acceleration", "max_base_angular_acceleration"})) {
     const std::string p = pointer + "/mpc";
     MpcSettings& m = out.mpc;
     integer(*o, "horizon", p, &m.horizon);
@@ -352,9 +351,9 @@ ControllerSettings parse_controller_settings(const json& s, double control_perio
     num(*o, "max_base_acceleration", p, &m.max_base_acceleration);
     num(*o, "max_base_angular_acceleration", p, &m.max_base_angular_acceleration);
   }
-  if (const json* o = section("aukf", {"adaptive", "forgetting", "position_noise",
-                                       "heading_noise", "wheel_rate_noise", "joint_angle_noise",
-                                       "joint_rate_noise", "noise_floor_ratio"})) {
+  if (const json* o = section(
+          "aukf", {"adaptive", "forgetting", "position_noise", "heading_noise", "wheel_rate_noise",
+                   "joint_angle_noise", "joint_rate_noise", "noise_floor_ratio"})) {
     const std::string p = pointer + "/aukf";
     AukfSettings& k = out.aukf;
     if (o->contains("adaptive")) k.adaptive = boolean_at(*o, "adaptive", p);

@@ -114,8 +114,7 @@ int run_job(const RunOptions& opt) {
     failure = std::current_exception();
   }
   if (dist) {
-    if (!dist->handshake(failure, pj.hash,
-                         evaluator_owner ? evaluator_owner->threads_used() : 0))
+    if (!dist->handshake(failure, pj.hash, evaluator_owner ? evaluator_owner->threads_used() : 0))
       return 1;  // another rank failed; rank 0 reports it
     if (!root) {
       dist->serve(*evaluator_owner);

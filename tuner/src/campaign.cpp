@@ -72,7 +72,6 @@ EvaluationStats stats_from_json(const json& j) {
   return s;
 }
 
-
 }  // namespace
 
 std::string OptimizerSpec::display_name() const {

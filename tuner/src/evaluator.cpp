@@ -326,11 +326,11 @@ void Evaluator::evaluate(const Eigen::MatrixXd& X, std::uint64_t run, std::uint6
           CostBoundMonitor monitor(period, pb.objective, reference_of(s),
                                    impl_->true_plants[static_cast<size_t>(s)], pb.simulation,
                                    target - sum);
-          o.results.push_back(rollout_prepared(
-              impl_->true_plants[static_cast<size_t>(s)], *controller_,
-              prepared.params[static_cast<size_t>(i)], prepared.draws[static_cast<size_t>(s)],
-              impl_->reference,
-              pb.simulation, nullptr, std::isfinite(target) ? &monitor : nullptr));
+          o.results.push_back(
+              rollout_prepared(impl_->true_plants[static_cast<size_t>(s)], *controller_,
+                               prepared.params[static_cast<size_t>(i)],
+                               prepared.draws[static_cast<size_t>(s)], impl_->reference,
+                               pb.simulation, nullptr, std::isfinite(target) ? &monitor : nullptr));
           if (o.results.back().reason == StopReason::kAbandoned) {
             sum += monitor.last_bound();
             pruned = true;
