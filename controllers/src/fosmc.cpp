@@ -78,26 +78,29 @@ bool FosmcController::check_params(const Params& p, std::string* why) const {
 std::unique_ptr<ControllerState> FosmcController::create_state(const Params& p) const {
   const double alpha = p.values[static_cast<size_t>(idx_alpha_)];
   auto st = std::make_unique<FosmcState>(nominal_);
-  FractionalSettings integral = settings_.fractional, caputo = settings_.fractional,
-                     reach = settings_.fractional;
+  // Every channel shares alpha, so the operators of all channels have two distinct orders:
+  // alpha - 1 (D^(alpha-1) e, and Caputo D^alpha e = I^(1-alpha) e_dot) and 1 - alpha (the
+  // reaching law). Build each once and copy it into the channels.
+  FractionalSettings integral = settings_.fractional, reach = settings_.fractional;
   integral.alpha = alpha - 1.0;  // fractional integral of order 1 - alpha
   integral.caputo = false;
-  caputo.alpha = alpha - 1.0;  // applied to e_dot: Caputo D^alpha e
-  caputo.caputo = false;
   reach.alpha = 1.0 - alpha;  // Riemann-Liouville derivative of k switch(s)
   reach.caputo = false;
+  const FractionalOperator integral_op(integral), reach_op(reach);
+  std::optional<FractionalOperator> rl_e_rate_op;
+  if (settings_.surface == SlidingSurface::kSeed) {
+    FractionalSettings d = settings_.fractional;
+    d.alpha = alpha;
+    d.caputo = false;
+    rl_e_rate_op.emplace(d);
+  }
   const int nv = nominal_.nv();
   st->channels.reserve(static_cast<size_t>(nv));
   const RbfParams defaults = settings_.rbf.enabled ? default_rbf_params() : RbfParams{};
   for (int c = 0; c < nv; ++c) {
-    st->channels.emplace_back(integral, caputo, reach);
+    st->channels.emplace_back(integral_op, integral_op, reach_op);
     FosmcChannel& ch = st->channels.back();
-    if (settings_.surface == SlidingSurface::kSeed) {
-      FractionalSettings d = settings_.fractional;
-      d.alpha = alpha;
-      d.caputo = false;
-      ch.rl_e_rate.emplace(d);
-    }
+    ch.rl_e_rate = rl_e_rate_op;
     if (settings_.rbf.enabled) {
       ch.rbf_params = p.rbf.empty() ? defaults : p.rbf[static_cast<size_t>(c)];
       ch.rbf = RbfState(ch.rbf_params);

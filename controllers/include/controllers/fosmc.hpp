@@ -81,8 +81,10 @@ namespace controllers {
 
 /// Per-channel memory of the FOSMC.
 struct FosmcChannel {
-  FosmcChannel(const FractionalSettings& integral, const FractionalSettings& caputo,
-               const FractionalSettings& reach)
+  /// Copies the (history-free) operators: a state builds each distinct operator once and
+  /// hands it to every channel (building a sum-of-exponentials kernel costs a fit).
+  FosmcChannel(const FractionalOperator& integral, const FractionalOperator& caputo,
+               const FractionalOperator& reach)
       : integral_e(integral), caputo_e(caputo), reaching(reach) {}
   FractionalOperator integral_e;                ///< D^(alpha-1) e (default surface)
   FractionalOperator caputo_e;                  ///< D^alpha e = I^(1-alpha) e_dot
