@@ -8,6 +8,7 @@
 #include "plant/dynamics.hpp"
 
 #include <cmath>
+#include <utility>
 
 #include "plant/kinematics.hpp"
 
@@ -190,33 +191,49 @@ void rnea_from_kinematics(const Model& model, const Data& data, const VecV& eta,
   }
 }
 
-// Solves A x = b in place for a small symmetric positive definite A (overwritten by its
-// Cholesky factor). Plain loops: at nv <= 10 this is several times faster than the generic
-// blocked factorisation, and it never allocates.
-void cholesky_solve_in_place(MatV& A, VecV& b) {
-  const int n = static_cast<int>(A.rows());
-  for (int j = 0; j < n; ++j) {
-    double d = A(j, j);
-    for (int k = 0; k < j; ++k) d -= A(j, k) * A(j, k);
+// Solves A x = b for a small symmetric positive definite A: L (lower triangle, column-major,
+// leading dimension N) receives the Cholesky factor of A, b is overwritten by x. Plain loops
+// over a compile-time size, which the compiler unrolls: at nv <= 10 this is several times faster
+// than a generic blocked factorisation (or the same loops with a run-time size), and it never
+// allocates. The operation order is the textbook one, the same for every N.
+template <int N>
+void cholesky_solve(const double* A, double* L, double* b) {
+  for (int j = 0; j < N; ++j) {
+    double d = A[j * N + j];
+    for (int k = 0; k < j; ++k) d -= L[k * N + j] * L[k * N + j];
     d = std::sqrt(d);  // a NaN here propagates to the result and is reported by the rollout
-    A(j, j) = d;
+    L[j * N + j] = d;
     const double inv = 1.0 / d;
-    for (int i = j + 1; i < n; ++i) {
-      double s = A(i, j);
-      for (int k = 0; k < j; ++k) s -= A(i, k) * A(j, k);
-      A(i, j) = s * inv;
+    for (int i = j + 1; i < N; ++i) {
+      double s = A[j * N + i];
+      for (int k = 0; k < j; ++k) s -= L[k * N + i] * L[k * N + j];
+      L[j * N + i] = s * inv;
     }
   }
-  for (int i = 0; i < n; ++i) {  // L y = b
-    double s = b(i);
-    for (int k = 0; k < i; ++k) s -= A(i, k) * b(k);
-    b(i) = s / A(i, i);
+  for (int i = 0; i < N; ++i) {  // L y = b
+    double s = b[i];
+    for (int k = 0; k < i; ++k) s -= L[k * N + i] * b[k];
+    b[i] = s / L[i * N + i];
   }
-  for (int i = n - 1; i >= 0; --i) {  // L' x = y
-    double s = b(i);
-    for (int k = i + 1; k < n; ++k) s -= A(k, i) * b(k);
-    b(i) = s / A(i, i);
+  for (int i = N - 1; i >= 0; --i) {  // L' x = y
+    double s = b[i];
+    for (int k = i + 1; k < N; ++k) s -= L[i * N + k] * b[k];
+    b[i] = s / L[i * N + i];
   }
+}
+
+template <int... Ns>
+void cholesky_solve_dispatch(int n, const double* A, double* L, double* b,
+                             std::integer_sequence<int, Ns...>) {
+  ((n == Ns + 1 ? (cholesky_solve<Ns + 1>(A, L, b), true) : false) || ...);
+}
+
+// M_factor receives the factor of Mbar; b is overwritten by Mbar^-1 b.
+void cholesky_solve(const MatV& Mbar, MatV& M_factor, VecV& b) {
+  const int n = static_cast<int>(Mbar.rows());
+  M_factor.resize(n, n);
+  cholesky_solve_dispatch(n, Mbar.data(), M_factor.data(), b.data(),
+                          std::make_integer_sequence<int, kMaxV>{});
 }
 
 }  // namespace
@@ -273,12 +290,11 @@ const VecV& forward_dynamics(const Model& model, Data& data, const VecQ& q, cons
   arm_kinematics(model, data, q);
   mass_matrix_from_kinematics(model, data);
   rnea_from_kinematics<false>(model, data, eta, nullptr, true, data.h);
-  data.M_factor = data.Mbar;
   saturate(model, tau_cmd, data.tau_applied);
   friction_torques(model, eta, data.tau_friction);
   if (&tau_external != &data.tau_external) data.tau_external = tau_external;
   data.eta_dot = data.tau_applied - data.tau_friction + data.tau_external - data.h;
-  cholesky_solve_in_place(data.M_factor, data.eta_dot);
+  cholesky_solve(data.Mbar, data.M_factor, data.eta_dot);
   return data.eta_dot;
 }
 
