@@ -68,6 +68,8 @@ std::string metrics_tables(const json& run, const char* key, const std::string& 
   add("cost", [](const json& s) { return text(s.value("cost", json())); });
   add("completed", [](const json& s) { return s.value("completed", false) ? "yes" : "no"; });
   add("stop reason", [](const json& s) { return text(s.value("stop_reason", json())); });
+  add("controller fallbacks",
+      [](const json& s) { return text(s.value("controller_fallbacks", json())); });
   std::vector<std::string> names;
   for (const auto& s : scores) {
     const json metrics = s.value("metrics", json::object());

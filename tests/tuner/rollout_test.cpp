@@ -210,6 +210,36 @@ TEST(RolloutTest, RbfRecordsGiveNearZeroResidualOnNominalPlant) {
   EXPECT_LT(r1, 2.0);
 }
 
+// A joint-space PD law that reports a numerical fallback in every control step with
+// 0.0095 s <= t < 0.0195 s: ten steps at a 1 ms control period.
+class FallbackInAWindow final : public controllers::Controller {
+ public:
+  explicit FallbackInAWindow(const plant::Model& m) : Controller("test_fallback", m, {}) {}
+
+ protected:
+  std::unique_ptr<controllers::ControllerState> create_state(
+      const controllers::Params&) const override {
+    return std::make_unique<controllers::ControllerState>(nominal_);
+  }
+  void control_law(controllers::ControllerState& st, const controllers::ControlInput& in,
+                   plant::VecV& tau) const override {
+    tau = 50.0 * st.error + 5.0 * st.error_rate;
+    if (in.t >= 0.0095 && in.t < 0.0195) ++st.numerical_fallbacks;
+  }
+};
+
+TEST(RolloutTest, ControllerFallbacksAreReported) {
+  const FallbackInAWindow c(nominal());
+  tuner::SimulationSettings sim;
+  sim.duration = 0.05;
+  const auto r = tuner::rollout(nominal(), c, c.default_params(), {}, tuner::default_reference(),
+                                sim, nullptr);
+  EXPECT_TRUE(r.completed()) << r.message;
+  EXPECT_EQ(r.controller_fallbacks, 10);
+  EXPECT_EQ(nlohmann::json::parse(tuner::to_json(r))["controller_fallbacks"], 10);
+  EXPECT_EQ(run("smc").controller_fallbacks, 0);
+}
+
 TEST(RolloutTest, MetricsJsonIsValid) {
   const auto r = run("smc");
   const auto j = nlohmann::json::parse(tuner::to_json(r));

@@ -91,6 +91,9 @@ int run_simulate_closed_loop(const SimulateOptions& o, const json& given) {
     std::cout << pb.controller_type << " on scenario " << sc->name << ": "
               << tuner::to_string(r.reason) << " at " << r.stop_time << " s"
               << (r.message.empty() ? "" : " (" + r.message + ")") << "\n";
+    if (r.controller_fallbacks > 0)
+      std::cout << "  warning: the controller fell back to its safe command in "
+                << r.controller_fallbacks << " control steps (its numerics failed)\n";
     for (const auto& [k, v] : r.metrics.to_map())
       std::cout << "  " << std::left << std::setw(28) << k << v << "\n";
     if (!o.trace_path.empty()) std::cout << "trace written to " << o.trace_path << "\n";

@@ -138,6 +138,7 @@ void put_result(Writer* w, const RolloutResult& r) {
   w->put(static_cast<std::int32_t>(r.reason));
   w->put(static_cast<std::int32_t>(r.samples));
   w->put(r.stop_time);
+  w->put(static_cast<std::int64_t>(r.controller_fallbacks));
   w->put(r.metrics);
   w->put_string(r.message);
 }
@@ -147,6 +148,7 @@ RolloutResult get_result(Reader* rd) {
   r.reason = static_cast<StopReason>(rd->get<std::int32_t>());
   r.samples = rd->get<std::int32_t>();
   r.stop_time = rd->get<double>();
+  r.controller_fallbacks = static_cast<long>(rd->get<std::int64_t>());
   r.metrics = rd->get<Metrics>();
   r.message = rd->get_string();
   return r;

@@ -283,6 +283,7 @@ json RunResult::to_json() const {
                    {"completed", s.result.completed()},
                    {"stop_reason", tuner::to_string(s.result.reason)},
                    {"stop_time_s", s.result.stop_time},
+                   {"controller_fallbacks", s.result.controller_fallbacks},
                    {"message", s.result.message},
                    {"metrics", m}});
     }

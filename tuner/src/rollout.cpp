@@ -425,6 +425,7 @@ RolloutResult rollout_prepared(const plant::Model& model, const controllers::Con
     }
   }
   result.samples = tr.samples;
+  result.controller_fallbacks = state->numerical_fallbacks;
   // Path errors of the base (tuner metrics), then the scalar metrics.
   if (mobile && tr.samples >= 1) {
     const auto n = static_cast<size_t>(tr.samples);
@@ -609,6 +610,7 @@ std::string to_json(const RolloutResult& r) {
   j["message"] = r.message;
   j["stop_time"] = r.stop_time;
   j["samples"] = r.samples;
+  j["controller_fallbacks"] = r.controller_fallbacks;
   j["metrics"] = metrics_json(r.metrics);
   return j.dump();
 }

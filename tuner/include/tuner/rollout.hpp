@@ -191,6 +191,10 @@ struct RolloutResult {
   double stop_time = 0.0;  ///< s, time of the last recorded sample
   int samples = 0;
   Metrics metrics{};
+  /// Control steps in which the controller fell back to a safe command because its own
+  /// numerics failed (predictive controllers: QP / filter failure; ControllerState::
+  /// numerical_fallbacks). Not a stop reason: the rollout goes on, and this reports it.
+  long controller_fallbacks = 0;
   bool completed() const { return reason == StopReason::kCompleted; }
 };
 
