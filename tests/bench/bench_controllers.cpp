@@ -10,6 +10,7 @@
 
 #include "controllers/controller.hpp"
 #include "plant/model.hpp"
+#include "tuner/pruning.hpp"
 #include "tuner/rollout.hpp"
 
 namespace {
@@ -112,6 +113,31 @@ BENCHMARK(BM_RbfFosmcRollout2sRk4)
     ->Args({2, 0})
     ->Args({3, 3})
     ->Args({3, 6});
+// The same default rollout watched by the pruning monitor (tuner/pruning.hpp) at the
+// evaluator's 20 checks per rollout, with a threshold it never reaches: the monitor's overhead,
+// side by side with BM_RbfFosmcRollout2sRk4/0/0.
+void BM_RbfFosmcRollout2sRk4PruningMonitor(benchmark::State& st) {
+  controllers::ControllerSettings cs;
+  cs.rbf.enabled = true;
+  const auto c = controllers::make_controller("fosmc", model(), cs);
+  const controllers::Params p = c->default_params();
+  const tuner::SimulationSettings sim;
+  const tuner::Scenario sc;
+  const plant::Model truth = tuner::scenario_plant(model(), sc);
+  const tuner::PreparedReference ref =
+      tuner::prepare_reference(model(), tuner::default_reference(), sim);
+  const tuner::ObjectiveSpec objective;
+  const int period = tuner::rollout_samples(sim) / 20;
+  tuner::Trace trace;
+  for (auto _ : st) {
+    tuner::CostBoundMonitor monitor(period, objective, {}, truth, sim, 1e300);
+    const auto r = tuner::rollout_prepared(truth, *c, p, sc, ref, sim, &trace, &monitor);
+    benchmark::DoNotOptimize(r.metrics.joint_rmse);
+    st.counters["bound"] = monitor.last_bound();
+  }
+}
+BENCHMARK(BM_RbfFosmcRollout2sRk4PruningMonitor)->Unit(benchmark::kMillisecond);
+
 void BM_RbfFosmcRollout2sSemiImplicitEuler(benchmark::State& st) {
   rbf_fosmc_rollout(st, plant::Integrator::kSemiImplicitEuler);
 }

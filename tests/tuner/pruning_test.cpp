@@ -51,10 +51,29 @@ TEST(Pruning, PrefixBoundsNeverExceedTheFinalMetrics) {
       const double T = (total - 1) * p.simulation.control_period;
       const plant::Model truth = scenario_plant(nominal, s);
       const auto final_map = r.metrics.to_map();
+      MetricBoundAccumulator incremental(truth, total, T);
+      MetricBoundAccumulator for_objective(truth, total, T, &p.objective);
       for (int k = 2; k <= total; k += 37) {
         Trace prefix = tr;
         prefix.samples = k;
         const auto lb = metric_lower_bounds(prefix, total, T, truth).to_map();
+        // The incremental bounds (fed the growing prefix, 37 samples at a time) equal those of
+        // the prefix in one chunk up to the rounding of chunked sums; with the objective, the
+        // fields it uses do.
+        const auto inc = incremental.update(prefix).to_map();
+        const Metrics& used = for_objective.update(prefix);
+        for (size_t i = 0; i < lb.size(); ++i) {
+          EXPECT_NEAR(inc[i].second, lb[i].second, 1e-12 * std::abs(lb[i].second) + 1e-300)
+              << inc[i].first << " at k = " << k;
+        }
+        const Metrics direct = metric_lower_bounds(prefix, total, T, truth);
+        for (const ObjectiveTerm& term : p.objective.terms) {
+          EXPECT_NEAR(metric_value(used, term.metric), metric_value(direct, term.metric),
+                      1e-12 * metric_value(direct, term.metric))
+              << term.metric << " at k = " << k;
+        }
+        EXPECT_NEAR(used.chattering, direct.chattering, 1e-12 * direct.chattering);
+        EXPECT_EQ(used.ee_iae, 0.0);  // not used by the objective: not computed
         for (size_t i = 0; i < lb.size(); ++i) {
           // An undefined final metric makes the cost the failure penalty, which the cost
           // bound covers; there is nothing to compare for the metric itself.

@@ -20,6 +20,7 @@
 // Thread safety: pure functions; a CostBoundMonitor belongs to one rollout.
 #pragma once
 
+#include <array>
 #include <span>
 
 #include "plant/model.hpp"
@@ -32,7 +33,8 @@ namespace tuner {
 /// would have if it completed with `total_samples` samples over `total_duration` seconds
 /// (rollout_samples(), (total_samples - 1) * control_period). Fields without a bound are 0.
 /// With the whole trace (prefix.samples == total_samples, along_track/lateral not needed) the
-/// bounded fields equal compute_metrics() up to rounding.
+/// bounded fields equal compute_metrics() up to rounding. One MetricBoundAccumulator::update()
+/// over the whole prefix.
 Metrics metric_lower_bounds(const Trace& prefix, int total_samples, double total_duration,
                             const plant::Model& model);
 
@@ -40,8 +42,49 @@ Metrics metric_lower_bounds(const Trace& prefix, int total_samples, double total
 double scenario_cost_lower_bound(const ObjectiveSpec& objective, const Metrics& lower,
                                  std::span<const double> reference);
 
+/// metric_lower_bounds() of a growing trace, incrementally: fed the same trace of one rollout
+/// again and again as it grows, update() folds in only the samples added since the previous
+/// call, and only for the metric groups the objective uses (all groups without an objective):
+/// a rollout checked m times costs O(samples), not O(m samples). After update(prefix) every
+/// field it computes equals metric_lower_bounds(prefix, ...) up to rounding (the sums are
+/// accumulated chunk by chunk); fields of groups it skips are 0 ("no bound").
+/// Groups: joint_* (rmse, iae, ise, itae), ee_*, wheel_rmse, base_*, lateral/along-track RMSE,
+/// torque figures (effort, peak_torque, saturation_fraction, chattering).
+/// Not thread safe: one accumulator per rollout. Holds references to `model` and `objective`.
+class MetricBoundAccumulator {
+ public:
+  MetricBoundAccumulator(const plant::Model& model, int total_samples, double total_duration,
+                         const ObjectiveSpec* objective = nullptr);
+  /// `prefix` must be the trace seen by the previous call with samples appended (or a new trace
+  /// after reset()).
+  const Metrics& update(const Trace& prefix);
+  void reset();
+
+ private:
+  struct Groups {
+    bool joint = true, ee = true, wheel = true, base = true, path = true, torque = true;
+  };
+  const plant::Model& model_;
+  int total_samples_;
+  double total_duration_;
+  Groups groups_;
+  struct Sums {  // over channels where the metric sums over channels
+    double joint_sq = 0, joint_iae = 0, joint_ise = 0, joint_itae = 0;
+    double ee_sq = 0, ee_iae = 0, ee_ise = 0, ee_itae = 0;
+    double wheel_sq = 0;
+    double base_sq = 0, base_iae = 0, base_ise = 0, base_itae = 0;
+    double lateral_sq = 0, along_sq = 0;
+    double effort = 0, peak = 0, variation = 0;
+    std::array<double, plant::kMaxV> saturated{};  // saturated time per channel, s
+  };
+  int done_ = 0;  // samples folded in
+  Sums sums_;
+  Metrics bounds_;
+};
+
 /// Monitor that abandons a rollout once scenario_cost_lower_bound() >= `needed`; the last bound
-/// it computed is kept in last_bound().
+/// it computed is kept in last_bound(). Its bounds come from a MetricBoundAccumulator over the
+/// objective's metric groups.
 class CostBoundMonitor final : public RolloutMonitor {
  public:
   CostBoundMonitor(int period, const ObjectiveSpec& objective, std::span<const double> reference,
@@ -52,9 +95,7 @@ class CostBoundMonitor final : public RolloutMonitor {
  private:
   const ObjectiveSpec& objective_;
   std::span<const double> reference_;
-  const plant::Model& model_;
-  int total_samples_;
-  double total_duration_;
+  MetricBoundAccumulator bounds_;
   double needed_;
   double last_bound_ = 0.0;
 };
