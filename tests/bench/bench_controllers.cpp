@@ -113,13 +113,12 @@ BENCHMARK(BM_RbfFosmcRollout2sRk4)
     ->Args({2, 0})
     ->Args({3, 3})
     ->Args({3, 6});
-// The same default rollout watched by the pruning monitor (tuner/pruning.hpp) at the
-// evaluator's 20 checks per rollout, with a threshold it never reaches: the monitor's overhead,
-// side by side with BM_RbfFosmcRollout2sRk4/0/0.
-void BM_RbfFosmcRollout2sRk4PruningMonitor(benchmark::State& st) {
-  controllers::ControllerSettings cs;
-  cs.rbf.enabled = true;
-  const auto c = controllers::make_controller("fosmc", model(), cs);
+// One 2 s rollout of a controller type with its default parameters on the nominal plant;
+// `monitored`: watched by the pruning monitor (tuner/pruning.hpp) at the evaluator's 20 checks
+// per rollout, with a threshold it never reaches.
+void rollout(benchmark::State& st, const char* type, const controllers::ControllerSettings& cs = {},
+             bool monitored = false) {
+  const auto c = controllers::make_controller(type, model(), cs);
   const controllers::Params p = c->default_params();
   const tuner::SimulationSettings sim;
   const tuner::Scenario sc;
@@ -131,10 +130,18 @@ void BM_RbfFosmcRollout2sRk4PruningMonitor(benchmark::State& st) {
   tuner::Trace trace;
   for (auto _ : st) {
     tuner::CostBoundMonitor monitor(period, objective, {}, truth, sim, 1e300);
-    const auto r = tuner::rollout_prepared(truth, *c, p, sc, ref, sim, &trace, &monitor);
+    const auto r =
+        tuner::rollout_prepared(truth, *c, p, sc, ref, sim, &trace, monitored ? &monitor : nullptr);
     benchmark::DoNotOptimize(r.metrics.joint_rmse);
-    st.counters["bound"] = monitor.last_bound();
   }
+}
+
+// The default RBF-FOSMC rollout with the pruning monitor: its overhead, side by side with
+// BM_RbfFosmcRollout2sRk4/0/0.
+void BM_RbfFosmcRollout2sRk4PruningMonitor(benchmark::State& st) {
+  controllers::ControllerSettings cs;
+  cs.rbf.enabled = true;
+  rollout(st, "fosmc", cs, true);
 }
 BENCHMARK(BM_RbfFosmcRollout2sRk4PruningMonitor)->Unit(benchmark::kMillisecond);
 
@@ -190,20 +197,6 @@ void BM_AukfNmpcStep(benchmark::State& st) {
 }
 BENCHMARK(BM_AukfNmpcStep);
 
-void rollout(benchmark::State& st, const char* type) {
-  const auto c = controllers::make_controller(type, model());
-  const controllers::Params p = c->default_params();
-  const tuner::SimulationSettings sim;
-  const tuner::Scenario sc;
-  const plant::Model truth = tuner::scenario_plant(model(), sc);
-  const tuner::PreparedReference ref =
-      tuner::prepare_reference(model(), tuner::default_reference(), sim);
-  tuner::Trace trace;
-  for (auto _ : st) {
-    const auto r = tuner::rollout_prepared(truth, *c, p, sc, ref, sim, &trace);
-    benchmark::DoNotOptimize(r.metrics.joint_rmse);
-  }
-}
 void BM_MpcSmcRollout2s(benchmark::State& st) {
   rollout(st, "mpc_smc");
 }
