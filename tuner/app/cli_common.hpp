@@ -38,6 +38,9 @@ void write_file_atomically(const std::string& path, const std::string& content);
 
 struct SimulateOptions {
   std::string job_path, trace_path, gains_path, scenario;
+  /// Meet the scenario draws (noise, gusts) of the final scoring of the runs with this seed;
+  /// default: the gain file's provenance seed, else the scenario as written.
+  std::optional<std::uint64_t> seed;
   bool json_output = false;
 };
 /// `tuner simulate`: open loop for controller "none"/"constant" jobs, else one closed-loop

@@ -39,6 +39,9 @@ int main(int argc, char** argv) {
   sim->add_option("--scenario", so.scenario,
                   "Scenario name, tuning or held-out (default: the first)");
   sim->add_option("--trace", so.trace_path, "Write the trajectory as CSV with a header");
+  sim->add_option("--seed", so.seed,
+                  "Scenario draws of the final scoring of the runs with this seed (default: the "
+                  "gain file's seed, else the scenario as written)");
   sim->add_flag("--json", so.json_output, "Print the summary / metrics as JSON on stdout");
 
   tuner_cli::RunOptions run;

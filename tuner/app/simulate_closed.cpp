@@ -8,6 +8,8 @@
 #include "controllers/runtime.hpp"
 #include "job_problem.hpp"
 #include "jobs/job_spec.hpp"
+#include "tuner/campaign.hpp"
+#include "tuner/evaluator.hpp"
 #include "tuner/rollout.hpp"
 
 namespace tuner_cli {
@@ -22,6 +24,7 @@ int run_simulate_closed_loop(const SimulateOptions& o, const json& given) {
       controllers::make_controller(pb.controller_type, nominal, pb.controller_settings);
   controllers::Params params = controller->default_params();
   params.values = pb.base_params.values;
+  std::optional<std::uint64_t> draws_seed = o.seed;
   if (!o.gains_path.empty()) {
     // The one gain-file parser (controllers/gain_file.hpp); the job's controller runs with the
     // file's parameters (matched by name) and RBF initial weights.
@@ -33,6 +36,8 @@ int run_simulate_closed_loop(const SimulateOptions& o, const json& given) {
                                     file.controller_type + "\", the job's controller is \"" +
                                     pb.controller_type + "\"");
       params = controllers::params_from_gain_file(file, *controller);
+      const json& seed = file.provenance.contains("seed") ? file.provenance["seed"] : json();
+      if (!draws_seed && seed.is_number_unsigned()) draws_seed = seed.get<std::uint64_t>();
     } catch (const std::invalid_argument& e) {
       const std::string what = e.what();
       const size_t colon = what.find(": ");
@@ -41,11 +46,15 @@ int run_simulate_closed_loop(const SimulateOptions& o, const json& given) {
     }
   }
   const tuner::Scenario* sc = &pb.scenarios.front();
+  size_t sc_index = 0;  // in its list (tuning or held-out), as the final scoring indexes it
   if (!o.scenario.empty()) {
     sc = nullptr;
     for (const auto* list : {&pb.scenarios, &pb.validation})
-      for (const auto& s : *list)
-        if (s.name == o.scenario) sc = &s;
+      for (size_t i = 0; i < list->size(); ++i)
+        if ((*list)[i].name == o.scenario) {
+          sc = &(*list)[i];
+          sc_index = i;
+        }
     if (!sc) {
       std::string names;
       for (const auto* list : {&pb.scenarios, &pb.validation})
@@ -54,9 +63,15 @@ int run_simulate_closed_loop(const SimulateOptions& o, const json& given) {
                                                        "\"; the job has: " + names}});
     }
   }
+  // The draws of the final scoring of seed S (tuner/campaign.hpp kFinalScoreBatch): the
+  // metrics then equal that run's result.json.
+  const tuner::Scenario drawn = draws_seed
+                                    ? tuner::scenario_with_draws(*sc, pb.job_seed, *draws_seed,
+                                                                 tuner::kFinalScoreBatch, sc_index)
+                                    : *sc;
   tuner::Trace trace;
   const tuner::RolloutResult r =
-      tuner::rollout(nominal, *controller, params, *sc, pb.reference, pb.simulation, &trace);
+      tuner::rollout(nominal, *controller, params, drawn, pb.reference, pb.simulation, &trace);
   if (!o.trace_path.empty()) {
     std::ostringstream csv;
     csv << std::setprecision(17) << "time";
@@ -84,12 +99,17 @@ int run_simulate_closed_loop(const SimulateOptions& o, const json& given) {
   if (o.json_output) {
     std::cout << json{{"controller", pb.controller_type},
                       {"scenario", sc->name},
+                      {"draws",
+                       draws_seed ? json{{"final_scoring_seed", *draws_seed}} : json("as_written")},
                       {"result", metrics}}
                      .dump(2)
               << "\n";
   } else {
-    std::cout << pb.controller_type << " on scenario " << sc->name << ": "
-              << tuner::to_string(r.reason) << " at " << r.stop_time << " s"
+    std::cout << pb.controller_type << " on scenario " << sc->name
+              << (draws_seed
+                      ? " (draws of the final scoring of seed " + std::to_string(*draws_seed) + ")"
+                      : std::string())
+              << ": " << tuner::to_string(r.reason) << " at " << r.stop_time << " s"
               << (r.message.empty() ? "" : " (" + r.message + ")") << "\n";
     if (r.controller_fallbacks > 0)
       std::cout << "  warning: the controller fell back to its safe command in "
