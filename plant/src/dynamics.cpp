@@ -167,10 +167,13 @@ void rnea_from_kinematics(const Model& model, const Data& data, const VecV& eta,
         dom += qd * om.cross(z);
       }
       om += qd * z;
+      // omega x (omega x r) = omega (omega . r) - r |omega|^2 (fewer operations than two cross
+      // products).
+      const double om2 = om.squaredNorm();
       const Vec3 r = data.o[i + 1] - data.o[i];
-      a += dom.cross(r) + om.cross(om.cross(r));
+      a += dom.cross(r) + om * om.dot(r) - r * om2;
       const Vec3 rc = data.com[i] - data.o[i + 1];
-      const Vec3 ac = a + dom.cross(rc) + om.cross(om.cross(rc));
+      const Vec3 ac = a + dom.cross(rc) + om * om.dot(rc) - rc * om2;
       const Mat3& I = data.inertia_B[i];
       F[i] = model.link(i).mass * ac;
       N[i] = I * dom + om.cross(I * om);

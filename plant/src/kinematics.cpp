@@ -24,7 +24,14 @@ void arm_kinematics(const Model& model, Data& data, const VecQ& q) {
   for (int i = 0; i < n; ++i) {
     const DhLink& l = model.link(i);
     data.com[i] = data.o[i + 1] + data.R[i + 1] * l.com;
-    data.inertia_B[i] = data.R[i + 1] * l.inertia * data.R[i + 1].transpose();
+    const Eigen::Matrix3d& I = l.inertia;
+    const Eigen::Matrix3d& R = data.R[i + 1];
+    if (I(0, 1) == 0.0 && I(0, 2) == 0.0 && I(1, 2) == 0.0) {
+      // Principal axes along the link frame (slender rods, boxes): R diag(d) R', one product.
+      data.inertia_B[i].noalias() = (R * I.diagonal().asDiagonal()) * R.transpose();
+    } else {
+      data.inertia_B[i] = R * I * R.transpose();
+    }
   }
   std::copy(qa, qa + n, data.kinematics_q.begin());
   data.kinematics_valid = true;
