@@ -9,6 +9,9 @@
 # rollouts), and the per-batch overhead t_o (optimizer step, aggregation, checkpoint; plus
 # messages at 2 ranks) from two variants with 2 ms rollouts and 100 candidates on 1 and on 2
 # scenarios: per batch t1 = t_o + 100 c and t2 = t_o + 200 c, so t_o = 2 t1 - t2.
+# And the same job with the seed's population (Table 1: 100 particles, so 200 pairs per batch
+# instead of 40; 200 evaluations): the end-of-batch tail (the last pairs run while the other
+# rank waits) is a fifth as large a share of a batch.
 # usage: tests/bench/mpi_scaling.sh [build/bin/tuner] [REPS]
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -27,6 +30,14 @@ j["scenarios"] = j["scenarios"][:1]
 j["optimizers"] = [{"type": "pso", "population": 100}]
 j["budget"] = {"evaluations": 2000}
 j["simulation"]["duration"] = 0.002
+print(json.dumps(j))
+PY
+python3 - "$JOB" > "$tmp/seed_population.json" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+j["name"] = "mpi_seed_population"
+j["optimizers"] = [{"type": "pso", "population": 100, "prune": False}]
+j["budget"] = {"evaluations": 200}
 print(json.dumps(j))
 PY
 python3 - "$tmp/overhead.json" > "$tmp/overhead2.json" <<'PY'
@@ -57,6 +68,8 @@ PY
 for i in $(seq 1 "$REPS"); do
   one p1 "$JOB" "$TUNER"
   one np2 "$JOB" "${MPIRUN[@]}" -np 2 "$TUNER"
+  one s1 "$tmp/seed_population.json" "$TUNER"
+  one s2 "$tmp/seed_population.json" "${MPIRUN[@]}" -np 2 "$TUNER"
   one o1 "$tmp/overhead.json" "$TUNER"
   one o2 "$tmp/overhead.json" "${MPIRUN[@]}" -np 2 "$TUNER"
   one q1 "$tmp/overhead2.json" "$TUNER"
@@ -81,9 +94,19 @@ print(f"{'tuning loop (median s)':28}{m(l1):22.3f}{m(l2):20.3f}{m(l1) / (2 * m(l
 print(f"{'whole command (median s)':28}{m(c1):22.3f}{m(c2):20.3f}{m(c1) / (2 * m(c2)):12.1%}")
 print(f"one rollout, 1 thread: {1000 * m(l1) / n:.2f} ms (loop time / rollouts)")
 print(f"fastest loop: {min(l1):.3f} s at 1 process, {min(l2):.3f} s at 2 ranks: efficiency {min(l1) / (2 * min(l2)):.1%}")
+# The runs alternate (1 process, 2 ranks, ...): the ratio within each pair cancels the VM's slow
+# drift, which the medians of the two columns do not.
+pairs = [a / (2 * b) for a, b in zip(l1, l2)]
+print(f"per-pair efficiency (tuning loop): median {m(pairs):.1%}, range {min(pairs):.1%} - {max(pairs):.1%}")
 for label, a, c in (("1 process", o1, q1), ("2 ranks", o2, q2)):
     t1, t2 = 1000 * m(a) / b, 1000 * m(c) / b
     print(f"per batch, {label}: {t1:.2f} ms (100 pairs), {t2:.2f} ms (200 pairs) of 2 ms rollouts -> t_o = {2 * t1 - t2:.2f} ms")
 print("loop times, 1 process:", " ".join(f"{x:.3f}" for x in l1))
 print("loop times, 2 ranks:  ", " ".join(f"{x:.3f}" for x in l2))
+_, s1, ns, _ = load(t + "/s1")
+_, s2, _, _ = load(t + "/s2")
+sp = [a / (2 * b) for a, b in zip(s1, s2)]
+print(f"seed population (100 candidates, {int(ns)} rollouts): tuning loop median {m(s1):.3f} s at 1 process, "
+      f"{m(s2):.3f} s at 2 ranks: efficiency {m(s1) / (2 * m(s2)):.1%}; per pair median {m(sp):.1%}, "
+      f"range {min(sp):.1%} - {max(sp):.1%}")
 PY
