@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "cli_common.hpp"
+#include "experiment.hpp"
 #include "jobs/validate.hpp"
 #include "run.hpp"
 #include "serve.hpp"
@@ -53,6 +54,23 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--out", run.out_dir, "Runs folder (default: the job's outputs.dir, runs)");
   run_cmd->add_option("--resume", run.resume_dir, "Resume the interrupted run in this run folder");
   run_cmd->add_flag("--json", run.json_output, "Print the summary as JSON on stdout");
+
+  tuner_cli::ExperimentOptions ex;
+  CLI::App* ex_cmd = app.add_subcommand(
+      "experiment",
+      "Reproduce one experiment of the seed paper (jobs/paper/*.json): tune, score, report");
+  ex_cmd->add_option("file", ex.file, "Experiment file (JSON, docs/paper.md)")->required();
+  ex_cmd->add_option("--seeds", ex.seeds, "Run the first N seeds (default: the file's)")
+      ->check(CLI::PositiveNumber);
+  ex_cmd
+      ->add_option("--budget-scale", ex.budget_scale,
+                   "Multiply every tuned variant's budget (reduced runs), in (0, 1]")
+      ->check(CLI::Range(1e-9, 1.0));
+  ex_cmd->add_option("--threads", ex.threads, "Worker threads (0 = all cores)")
+      ->check(CLI::NonNegativeNumber);
+  ex_cmd->add_option("--out", ex.out_dir,
+                     "Report folder, must not exist (default: runs/paper/<experiment>/<id>)");
+  ex_cmd->add_flag("--json", ex.json_output, "Print the folder and orderings as JSON on stdout");
 
   std::vector<std::string> compare_runs;
   std::string compare_html;
@@ -119,6 +137,10 @@ int main(int argc, char** argv) {
     if (run_cmd->parsed()) {
       for (int i = 0; i < argc; ++i) run.command += (i ? " " : "") + std::string(argv[i]);
       return tuner_cli::run_job(run);
+    }
+    if (ex_cmd->parsed()) {
+      for (int i = 0; i < argc; ++i) ex.command += (i ? " " : "") + std::string(argv[i]);
+      return tuner_cli::run_experiment(ex);
     }
     if (serve_cmd->parsed()) {
       if (serve.token.empty())

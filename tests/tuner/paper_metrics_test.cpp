@@ -1,0 +1,89 @@
+// Tests of tuner/paper_metrics.hpp against closed forms on synthetic signals.
+#include "tuner/paper_metrics.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <stdexcept>
+#include <vector>
+
+namespace tuner {
+namespace {
+
+/// Round-off level for sums over ~1e4 samples of O(1) values.
+constexpr double kRoundOff = 1e-12;
+
+std::vector<double> grid(double t0, double t1, int intervals) {
+  std::vector<double> t(static_cast<size_t>(intervals) + 1);
+  for (int k = 0; k <= intervals; ++k) t[static_cast<size_t>(k)] = t0 + (t1 - t0) * k / intervals;
+  return t;
+}
+
+std::vector<double> map(const std::vector<double>& t, double (*f)(double)) {
+  std::vector<double> y;
+  for (double v : t) y.push_back(f(v));
+  return y;
+}
+
+TEST(ErrorSettlingTime, FirstOrderDecayIsTauLnOneOverFraction) {
+  // e = exp(-t / tau): |e| = f * peak (peak 1 at t = 0) at t = tau ln(1/f). The linear
+  // interpolation of the exit errs by about h^2 |e''| / (8 |e'|) = h^2 / (8 tau).
+  constexpr double kTau = 0.1, kH = 1e-3;
+  const auto t = grid(0.0, 2.0, 2000);
+  std::vector<double> e;
+  for (double v : t) e.push_back(std::exp(-v / kTau));
+  for (double f : {0.02, 0.05, 0.1}) {
+    const double want = kTau * std::log(1.0 / f);
+    EXPECT_NEAR(error_settling_time(t, e, f), want, kH * kH / (8 * kTau) + kRoundOff) << f;
+  }
+}
+
+TEST(ErrorSettlingTime, SignAwareAndMeasuredFromTheFirstSample) {
+  // e = -(1 - (t - 1)) on [1, 2]: |e| falls linearly from 1 to 0, so it leaves the 2 % band at
+  // t = 1.98 exactly (linear interpolation is exact on a linear signal); reported as 0.98.
+  const auto t = grid(1.0, 2.0, 1000);
+  std::vector<double> e;
+  for (double v : t) e.push_back(-(2.0 - v));
+  EXPECT_NEAR(error_settling_time(t, e), 0.98, kRoundOff);
+}
+
+TEST(ErrorSettlingTime, UndefinedAndTrivialCases) {
+  const auto t = grid(0.0, 1.0, 100);
+  EXPECT_TRUE(std::isnan(error_settling_time(t, t)));  // still growing at the end: not settled
+  EXPECT_EQ(error_settling_time(t, std::vector<double>(t.size(), 0.0)), 0.0);
+  std::vector<double> spike(t.size(), 0.0);
+  spike[0] = 1.0;  // only the first sample is outside; the exit is between samples 0 and 1
+  EXPECT_NEAR(error_settling_time(t, spike), 0.98 * 0.01, kRoundOff);
+  std::vector<double> with_nan = spike;
+  with_nan[5] = std::nan("");
+  EXPECT_TRUE(std::isnan(error_settling_time(t, with_nan)));
+  EXPECT_THROW(error_settling_time(t, spike, 0.0), std::invalid_argument);
+  EXPECT_THROW(error_settling_time(t, spike, 1.0), std::invalid_argument);
+  EXPECT_THROW(error_settling_time(t, std::vector<double>(3, 0.0)), std::invalid_argument);
+}
+
+TEST(MeanRate, IsTheTimeAverageOfTheDerivative) {
+  // x = t^2 / 2 on [0, 2]: mean of dx/dt = t is 1 (exact for any sampling, even non-uniform).
+  const std::vector<double> t = {0.0, 0.1, 0.7, 1.3, 2.0};
+  const auto x = map(t, [](double v) { return 0.5 * v * v; });
+  EXPECT_NEAR(mean_rate(t, x), 1.0, kRoundOff);
+  EXPECT_THROW(mean_rate(t, std::vector<double>(2, 0.0)), std::invalid_argument);
+  EXPECT_THROW(mean_rate(std::vector<double>{0.0, 0.0}, std::vector<double>{0.0, 1.0}),
+               std::invalid_argument);
+}
+
+TEST(FinalWindowMean, LinearSignalWithAnInterpolatedWindowStart) {
+  // y = t on [0, 2], window 0.55 (starts between samples): mean over [1.45, 2] is 1.725.
+  const auto t = grid(0.0, 2.0, 20);
+  EXPECT_NEAR(final_window_mean(t, t, 0.55), 1.725, kRoundOff);
+  // A window longer than the trace uses all of it: mean of t over [0, 2] is 1.
+  EXPECT_NEAR(final_window_mean(t, t, 10.0), 1.0, kRoundOff);
+  // y = sin(2 pi t) over whole periods averages to 0 (trapezoid is exact for it on a grid).
+  const auto s = map(t, [](double v) { return std::sin(2.0 * M_PI * v); });
+  EXPECT_NEAR(final_window_mean(t, s, 1.0), 0.0, kRoundOff);
+  EXPECT_THROW(final_window_mean(t, t, 0.0), std::invalid_argument);
+  EXPECT_THROW(final_window_mean(t, t, std::nan("")), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace tuner

@@ -1,0 +1,35 @@
+// Metrics of the seed paper's experiments (section 4) that the objective registry does not
+// need: when an error signal reaches its steady state (Figures 8-9, "reached a steady state
+// after 0.3 s"), and the mean rate of a coordinate (Figure 12, "average X-axis tracking speed").
+// The steady-state band, rise time and overshoot are tuner/metrics.hpp's (steady_state_band,
+// step_response).
+//
+// Conventions as in tuner/metrics.hpp: `t` in s, finite, strictly increasing, >= 2 samples;
+// every signal has t.size() samples, else std::invalid_argument("<function>: <argument>:
+// expected N samples, got M"). Formulas: docs/paper.md "Metrics".
+//
+// Thread safety: pure functions.
+#pragma once
+
+#include <span>
+
+namespace tuner {
+
+/// Time for an error signal to settle: with a = max_k |e_k|, the last time |e| exceeds
+/// fraction * a, measured from t.front() (the exit from the band is linearly interpolated
+/// between the two samples around it). 0 when a == 0 or |e| never exceeds the band after the
+/// first sample; NaN when the last sample is still outside the band (not settled) or a signal
+/// value is not finite. `fraction` in (0, 1); 0.02 is the 2 % criterion applied to the error's
+/// peak. For e = exp(-t / tau) the result is tau ln(1 / fraction).
+double error_settling_time(std::span<const double> t, std::span<const double> e,
+                           double fraction = 0.02);
+
+/// Mean rate of a coordinate over the trace, (x_N - x_0) / (t_N - t_0): the exact time average
+/// of dx/dt for a continuous x (e.g. the mean X-axis speed from the X position, m/s).
+double mean_rate(std::span<const double> t, std::span<const double> x);
+
+/// Time average of y over the final window [t_N - window, t_N] (trapezoid; the window start is
+/// interpolated; a window longer than the trace uses all of it). `window` > 0 and finite.
+double final_window_mean(std::span<const double> t, std::span<const double> y, double window);
+
+}  // namespace tuner
