@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <set>
 
@@ -108,8 +109,9 @@ class Reader {
     issues_->push_back({ptr_ + sub, msg});
   }
   static std::string fmt(double x) {
-    json j = x;
-    return j.dump();
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.10g", x);
+    return buf;
   }
 
  private:

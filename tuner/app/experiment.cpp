@@ -88,22 +88,26 @@ std::map<std::string, double> rollout_metrics(const jobs::ExperimentSpec& spec,
   return m;
 }
 
-// Budget-scaled job of a variant: budget x scale (at least 2); a PSO / SSA population larger
-// than half the scaled budget is reduced to it (so that at least two iterations run).
+// Budget-scaled job of a variant: budget x scale, at least kMinScaledBudget (the same for every
+// variant); a PSO / SSA population (random-search batch) larger than half the scaled budget is
+// reduced to it, so that at least two iterations run (SSA needs 3 sparrows at least).
+constexpr std::int64_t kMinScaledBudget = 6;
 json scaled_job(const jobs::ExperimentSpec& spec, std::size_t i, double scale,
                 std::int64_t* full_budget) {
   json job = spec.variant_job(i);
   const jobs::JobSpec parsed = jobs::parse(job);
   *full_budget = parsed.budget.evaluations;
-  const std::int64_t budget =
-      std::max<std::int64_t>(2, std::llround(static_cast<double>(*full_budget) * scale));
+  std::int64_t budget =
+      std::max<std::int64_t>(kMinScaledBudget, std::llround(static_cast<double>(*full_budget) * scale));
+  if (scale == 1.0) budget = *full_budget;
   job["budget"]["evaluations"] = budget;
   if (spec.variants[i].tuned()) {
     json& o = job["optimizers"][0];
     const std::string type = o.value("type", std::string());
     if (type == "pso" || type == "ssa") {
       const std::int64_t pop = o.value("population", std::int64_t{100});
-      if (pop > budget / 2) o["population"] = std::max<std::int64_t>(2, budget / 2);
+      const std::int64_t min_pop = type == "ssa" ? 3 : 2;
+      if (pop > budget / 2) o["population"] = std::max<std::int64_t>(min_pop, budget / 2);
     } else if (type == "random") {
       const std::int64_t batch = o.value("batch", std::int64_t{100});
       if (batch > budget / 2) o["batch"] = std::max<std::int64_t>(1, budget / 2);

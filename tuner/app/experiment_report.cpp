@@ -24,6 +24,9 @@ namespace fs = std::filesystem;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 /// A median within this relative distance of the paper's value counts as "about equal".
 constexpr double kAboutEqual = 0.10;
+/// |value| below this (in the metric's unit) is numerical round-off, e.g. the ~1e-17 m lateral
+/// error of a symmetric straight run: flagged, since its ratio or ordering means nothing.
+constexpr double kRoundOff = 1e-12;
 
 json num(double v) {
   return std::isfinite(v) ? json(v) : json(nullptr);
@@ -84,6 +87,7 @@ std::string cell_verdict(double paper, double ours) {
   if (std::abs(r - 1.0) <= kAboutEqual) return "about equal (within 10 %)";
   std::ostringstream os;
   os << (r < 1.0 ? "ours lower" : "ours higher") << " (x" << results::human(r, 2) << ")";
+  if (std::abs(ours) < kRoundOff) os << "; ours is at round-off level (< 1e-12)";
   return os.str();
 }
 
@@ -131,6 +135,9 @@ json orderings_json(const ExperimentRun& run, const json& cells) {
     }
     o["ours_text"] = text;
     std::vector<std::string> verdicts;
+    if (std::all_of(ours.begin(), ours.end(),
+                    [](double x) { return std::isfinite(x) && std::abs(x) < kRoundOff; }))
+      verdicts.push_back("every value of ours is at round-off level (< 1e-12): no ordering");
     const bool paper_full =
         names.size() > 1 && std::all_of(paper.begin(), paper.end(), [](double p) {
           return std::isfinite(p);

@@ -1,0 +1,88 @@
+#!/usr/bin/env bash
+# Bad experiment files and options: exit 2, one "FILE: /pointer: message" line naming the field,
+# and nothing written (no report folder, no temporary folder).
+set -euo pipefail
+TUNER=$1
+SRC=$2
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+BASE="$SRC/jobs/paper/ablation.json"
+
+# expect_error NAME PYTHON_EDIT EXPECTED_TEXT [extra tuner options]
+expect_error() {
+  local name=$1 edit=$2 want=$3
+  shift 3
+  python3 - "$BASE" "$tmp/$name.json" "$edit" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+exec(sys.argv[3])
+json.dump(d, open(sys.argv[2], "w"))
+PY
+  set +e
+  "$TUNER" experiment "$tmp/$name.json" --out "$tmp/out-$name" "$@" > "$tmp/$name.out" 2> "$tmp/$name.err"
+  local code=$?
+  set -e
+  if [ "$code" -ne 2 ]; then
+    echo "$name: exit $code, expected 2"; cat "$tmp/$name.err"; exit 1
+  fi
+  if ! grep -qF -- "$want" "$tmp/$name.err"; then
+    echo "$name: expected '$want' in:"; cat "$tmp/$name.err"; exit 1
+  fi
+  if [ -e "$tmp/out-$name" ] || ls -A "$tmp" | grep -q '^\.out-'; then
+    echo "$name: something was written"; exit 1
+  fi
+}
+
+expect_error unknown_field 'd["variantz"] = d.pop("variants")' \
+  '/variantz: unknown field; did you mean "variants"?'
+expect_error missing_cells 'del d["cells"]' ': /cells: is required'
+expect_error cell_variant 'd["cells"][0]["variant"] = "PSO-FOSMCC"' \
+  '/cells/0/variant: no variant named "PSO-FOSMCC"'
+expect_error cell_scenario 'd["cells"][1]["scenario"] = "windy"' \
+  '/cells/1/scenario: no scenario "windy" in base_job'
+expect_error cell_metric 'd["cells"][2]["metric"] = "error_bnd"' \
+  '/cells/2/metric: "error_bnd" is not one of'
+expect_error cell_paper 'd["cells"][0]["paper"] = "3e-4"' \
+  '/cells/0/paper: must be a finite number, or null'
+expect_error duplicate_cell 'd["cells"].append(dict(d["cells"][0]))' 'duplicate cell (FOSMC, nominal, error_band)'
+expect_error base_controller 'd["base_job"]["controller"] = {"type": "pid"}' \
+  '/base_job/controller: is set by the experiment (per variant)'
+expect_error base_field 'd["base_job"]["simulation"]["dt"] = -1' '/base_job/simulation/dt:'
+expect_error variant_type 'd["variants"][0]["controller"]["type"] = "fosmcc"' \
+  '/variants/0/controller/type:'
+expect_error variant_population 'd["variants"][1]["optimizer"]["population"] = 1' \
+  '/variants/1/optimizer/population: must be >= 2'
+expect_error duplicate_variant 'd["variants"][1]["name"] = "FOSMC"' \
+  '/variants/1/name: duplicate variant name "FOSMC"'
+expect_error plot_kind 'd["plots"][0]["kind"] = "errors"' \
+  '/plots/0/kind: "errors" is not one of'
+expect_error plot_file 'd["plots"][0]["file"] = "../x.svg"' '/plots/0/file: must be a plain file name'
+expect_error plot_metric 'del d["plots"][2]["metric"]' '/plots/2/metric: is required'
+expect_error feedback 'd["feedback_error"] = "lateal"' \
+  '/feedback_error: "lateal" is not one of "along_track", "lateral", "joint1"; did you mean "lateral"?'
+expect_error window 'd["steady_window"] = 0' '/steady_window: must be in (0, 600], got 0'
+expect_error seeds 'd["seeds"] = [1, 1]' '/seeds/1: duplicate seed 1'
+expect_error claim 'd["claims"] = [{"scenario": "nominal", "metric": "rise_time", "best": "FOSMC", "direction": "lowest", "source": "x"}]' \
+  '/claims/0: no cell (FOSMC, nominal, rise_time)'
+expect_error choice 'd["choices"][0].pop("reason")' '/choices/0/reason: is required'
+# Every problem at once.
+expect_error many 'd["cells"][0]["variant"] = "X"; d["plots"][0]["kind"] = "y"' '/plots/0/kind:'
+grep -qF '/cells/0/variant:' "$tmp/many.err"
+
+# Options and files.
+expect_error scale 'pass' '--budget-scale' --budget-scale 0
+mkdir "$tmp/exists"
+set +e
+"$TUNER" experiment "$BASE" --out "$tmp/exists" 2> "$tmp/exists.err"
+code=$?
+"$TUNER" experiment "$tmp/missing.json" 2> "$tmp/missing.err"
+code2=$?
+echo '{"experiment": ' > "$tmp/malformed.json"
+"$TUNER" experiment "$tmp/malformed.json" 2> "$tmp/malformed.err"
+code3=$?
+set -e
+test "$code" -eq 2 && grep -qF 'already exists' "$tmp/exists.err"
+test -z "$(ls -A "$tmp/exists")"
+test "$code2" -eq 2 && grep -qF 'cannot open the file' "$tmp/missing.err"
+test "$code3" -eq 2 && grep -qF 'malformed JSON' "$tmp/malformed.err"
+echo "experiment bad input: all rejected with the field named"
