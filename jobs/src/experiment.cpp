@@ -35,9 +35,9 @@ constexpr ExperimentMetricInfo kMetrics[] = {
 };
 
 const std::vector<std::string> kTopFields = {
-    "experiment", "title",   "paper",  "description", "seeds",  "base_job",
-    "feedback_error", "steady_window", "settle_fraction", "variants", "cells",
-    "claims", "plots", "choices"};
+    "experiment", "title",          "paper",         "description",     "seeds",
+    "base_job",   "feedback_error", "steady_window", "settle_fraction", "variants",
+    "cells",      "claims",         "plots",         "choices"};
 
 bool folder_safe(const std::string& s) {
   if (s.empty() || s.size() > 64 || !std::isalnum(static_cast<unsigned char>(s[0]))) return false;
@@ -99,8 +99,8 @@ class Reader {
     }
     const double x = v->get<double>();
     if ((open_lo ? x <= lo : x < lo) || x > hi) {
-      issue("/" + key, "must be in " + std::string(open_lo ? "(" : "[") + fmt(lo) + ", " +
-                           fmt(hi) + "], got " + fmt(x));
+      issue("/" + key, "must be in " + std::string(open_lo ? "(" : "[") + fmt(lo) + ", " + fmt(hi) +
+                           "], got " + fmt(x));
       return fallback;
     }
     return x;
@@ -193,7 +193,8 @@ ExperimentSpec parse_experiment(const json& doc, const std::string& file) {
   if (!spec.name.empty() && !folder_safe(spec.name))
     top.issue("/experiment",
               "must start with a letter or digit and contain only letters, digits, '_', '.', "
-              "'-' (at most 64), got \"" + spec.name + "\"");
+              "'-' (at most 64), got \"" +
+                  spec.name + "\"");
   spec.title = top.str("title", true);
   spec.paper = top.str("paper", true);
   top.str("description", false);
@@ -238,11 +239,13 @@ ExperimentSpec parse_experiment(const json& doc, const std::string& file) {
   // Variants.
   std::set<std::string> variant_names;
   if (const json* vs = top.get("variants", true)) {
-    if (!vs->is_array() || vs->empty()) top.issue("/variants", "must be a non-empty array");
+    if (!vs->is_array() || vs->empty())
+      top.issue("/variants", "must be a non-empty array");
     else
       for (std::size_t i = 0; i < vs->size(); ++i) {
         const std::string p = "/variants/" + std::to_string(i);
-        Reader r((*vs)[i], p, &issues, {"name", "description", "controller", "optimizer", "rbf_fit"});
+        Reader r((*vs)[i], p, &issues,
+                 {"name", "description", "controller", "optimizer", "rbf_fit"});
         if (!r.ok()) continue;
         ExperimentVariant v;
         v.name = r.str("name", true);
@@ -251,8 +254,10 @@ ExperimentSpec parse_experiment(const json& doc, const std::string& file) {
           r.issue("/name", "duplicate variant name \"" + v.name + "\"");
         if (const json* c = r.get("controller", true)) v.controller = *c;
         if (const json* o = r.get("optimizer", false)) {
-          if (!o->is_object()) r.issue("/optimizer", "must be an object (a job optimizer)");
-          else v.optimizer = *o;
+          if (!o->is_object())
+            r.issue("/optimizer", "must be an object (a job optimizer)");
+          else
+            v.optimizer = *o;
         }
         if (const json* f = r.get("rbf_fit", false)) v.rbf_fit = *f;
         spec.variants.push_back(std::move(v));
@@ -282,13 +287,15 @@ ExperimentSpec parse_experiment(const json& doc, const std::string& file) {
   std::vector<std::string> metric_names;
   for (const auto& m : kMetrics) metric_names.emplace_back(m.name);
   auto check_metric = [&](Reader& r, const std::string& value) {
-    if (!value.empty() && !find_experiment_metric(value)) r.issue("/metric", one_of(value, metric_names));
+    if (!value.empty() && !find_experiment_metric(value))
+      r.issue("/metric", one_of(value, metric_names));
   };
 
   // Cells.
   std::set<std::string> cell_keys;
   if (const json* cs = top.get("cells", true)) {
-    if (!cs->is_array() || cs->empty()) top.issue("/cells", "must be a non-empty array");
+    if (!cs->is_array() || cs->empty())
+      top.issue("/cells", "must be a non-empty array");
     else
       for (std::size_t i = 0; i < cs->size(); ++i) {
         Reader r((*cs)[i], "/cells/" + std::to_string(i), &issues,
@@ -304,10 +311,12 @@ ExperimentSpec parse_experiment(const json& doc, const std::string& file) {
         check_scenario(r, "scenario", c.scenario);
         check_metric(r, c.metric);
         if (const json* pv = r.get("paper", true)) {
-          if (pv->is_number() && std::isfinite(pv->get<double>())) c.paper = pv->get<double>();
+          if (pv->is_number() && std::isfinite(pv->get<double>()))
+            c.paper = pv->get<double>();
           else if (!pv->is_null())
-            r.issue("/paper", "must be a finite number, or null when the paper does not report "
-                              "the cell");
+            r.issue("/paper",
+                    "must be a finite number, or null when the paper does not report "
+                    "the cell");
         }
         if (!cell_keys.insert(c.variant + "\n" + c.scenario + "\n" + c.metric).second)
           r.issue("", "duplicate cell (" + c.variant + ", " + c.scenario + ", " + c.metric + ")");
@@ -316,7 +325,8 @@ ExperimentSpec parse_experiment(const json& doc, const std::string& file) {
   }
   // Claims.
   if (const json* cl = top.get("claims", false)) {
-    if (!cl->is_array()) top.issue("/claims", "must be an array");
+    if (!cl->is_array())
+      top.issue("/claims", "must be an array");
     else
       for (std::size_t i = 0; i < cl->size(); ++i) {
         Reader r((*cl)[i], "/claims/" + std::to_string(i), &issues,
@@ -335,7 +345,8 @@ ExperimentSpec parse_experiment(const json& doc, const std::string& file) {
           r.issue("/direction", one_of(c.direction, {"lowest", "highest"}));
         bool has_cells = false;
         for (const auto& cell : spec.cells)
-          has_cells |= cell.scenario == c.scenario && cell.metric == c.metric && cell.variant == c.best;
+          has_cells |=
+              cell.scenario == c.scenario && cell.metric == c.metric && cell.variant == c.best;
         if (!c.best.empty() && !c.scenario.empty() && !c.metric.empty() && !has_cells)
           r.issue("", "no cell (" + c.best + ", " + c.scenario + ", " + c.metric +
                           "): a claim ranks the variants of the cells of its scenario and metric");
@@ -346,7 +357,8 @@ ExperimentSpec parse_experiment(const json& doc, const std::string& file) {
   std::set<std::string> files;
   const std::vector<std::string> kinds = {"error", "position", "x_speed", "bars"};
   if (const json* ps = top.get("plots", true)) {
-    if (!ps->is_array() || ps->empty()) top.issue("/plots", "must be a non-empty array");
+    if (!ps->is_array() || ps->empty())
+      top.issue("/plots", "must be a non-empty array");
     else
       for (std::size_t i = 0; i < ps->size(); ++i) {
         Reader r((*ps)[i], "/plots/" + std::to_string(i), &issues,
@@ -357,16 +369,19 @@ ExperimentSpec parse_experiment(const json& doc, const std::string& file) {
         p.figure = r.str("figure", true);
         p.kind = r.str("kind", true);
         p.title = r.str("title", true);
-        if (!p.file.empty() &&
-            (!folder_safe(p.file) || p.file.size() < 5 || p.file.substr(p.file.size() - 4) != ".svg"))
-          r.issue("/file", "must be a plain file name ending in .svg (letters, digits, '_', '.', "
-                           "'-'), got \"" + p.file + "\"");
+        if (!p.file.empty() && (!folder_safe(p.file) || p.file.size() < 5 ||
+                                p.file.substr(p.file.size() - 4) != ".svg"))
+          r.issue("/file",
+                  "must be a plain file name ending in .svg (letters, digits, '_', '.', "
+                  "'-'), got \"" +
+                      p.file + "\"");
         if (!p.file.empty() && !files.insert(p.file).second)
           r.issue("/file", "duplicate plot file \"" + p.file + "\"");
         if (!p.kind.empty() && std::find(kinds.begin(), kinds.end(), p.kind) == kinds.end())
           r.issue("/kind", one_of(p.kind, kinds));
         if (const json* s = r.get("scenarios", true)) {
-          if (!s->is_array() || s->empty()) r.issue("/scenarios", "must be a non-empty array");
+          if (!s->is_array() || s->empty())
+            r.issue("/scenarios", "must be a non-empty array");
           else
             for (std::size_t k = 0; k < s->size(); ++k) {
               if (!(*s)[k].is_string()) {
@@ -387,15 +402,18 @@ ExperimentSpec parse_experiment(const json& doc, const std::string& file) {
           r.issue("/metric", "only a \"bars\" plot takes a metric");
         }
         if (const json* l = r.get("log_y", false)) {
-          if (!l->is_boolean()) r.issue("/log_y", "must be true or false");
-          else p.log_y = l->get<bool>();
+          if (!l->is_boolean())
+            r.issue("/log_y", "must be true or false");
+          else
+            p.log_y = l->get<bool>();
         }
         spec.plots.push_back(std::move(p));
       }
   }
   // Choices.
   if (const json* ch = top.get("choices", true)) {
-    if (!ch->is_array() || ch->empty()) top.issue("/choices", "must be a non-empty array");
+    if (!ch->is_array() || ch->empty())
+      top.issue("/choices", "must be a non-empty array");
     else
       for (std::size_t i = 0; i < ch->size(); ++i) {
         Reader r((*ch)[i], "/choices/" + std::to_string(i), &issues, {"what", "choice", "reason"});

@@ -35,10 +35,8 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 
 // The experiment metrics of one recorded rollout (names: jobs::experiment_metrics()).
 std::map<std::string, double> rollout_metrics(const jobs::ExperimentSpec& spec,
-                                              const tuner::Trace& tr,
-                                              const tuner::RolloutResult& r,
-                                              const plant::Model& model,
-                                              ExperimentSeries* series) {
+                                              const tuner::Trace& tr, const tuner::RolloutResult& r,
+                                              const plant::Model& model, ExperimentSeries* series) {
   std::map<std::string, double> m;
   for (const auto& info : jobs::experiment_metrics()) m[std::string(info.name)] = kNaN;
   const int n = tr.samples;
@@ -97,8 +95,8 @@ json scaled_job(const jobs::ExperimentSpec& spec, std::size_t i, double scale,
   json job = spec.variant_job(i);
   const jobs::JobSpec parsed = jobs::parse(job);
   *full_budget = parsed.budget.evaluations;
-  std::int64_t budget =
-      std::max<std::int64_t>(kMinScaledBudget, std::llround(static_cast<double>(*full_budget) * scale));
+  std::int64_t budget = std::max<std::int64_t>(
+      kMinScaledBudget, std::llround(static_cast<double>(*full_budget) * scale));
   if (scale == 1.0) budget = *full_budget;
   job["budget"]["evaluations"] = budget;
   if (spec.variants[i].tuned()) {
@@ -123,8 +121,8 @@ int run_experiment(const ExperimentOptions& opt) {
   const json doc = read_json_file(opt.file);
   const jobs::ExperimentSpec spec = jobs::parse_experiment(doc, opt.file);
   if (!(std::isfinite(opt.budget_scale) && opt.budget_scale > 0.0 && opt.budget_scale <= 1.0))
-    throw InputError(opt.file, {{"--budget-scale", "must be in (0, 1], got " +
-                                                       std::to_string(opt.budget_scale)}});
+    throw InputError(opt.file, {{"--budget-scale",
+                                 "must be in (0, 1], got " + std::to_string(opt.budget_scale)}});
   ExperimentRun run;
   run.spec = &spec;
   run.file = opt.file;
@@ -215,8 +213,8 @@ int run_experiment(const ExperimentOptions& opt) {
       // Score on every scenario under the final-scoring draws of this run.
       for (const auto* list : {&pb.scenarios, &pb.validation})
         for (size_t s = 0; s < list->size(); ++s) {
-          const tuner::Scenario d = tuner::scenario_with_draws(
-              (*list)[s], pb.job_seed, seed, tuner::kFinalScoreBatch, s);
+          const tuner::Scenario d =
+              tuner::scenario_with_draws((*list)[s], pb.job_seed, seed, tuner::kFinalScoreBatch, s);
           tuner::Trace trace;
           const tuner::RolloutResult r = tuner::rollout(nominal, ev.controller(), params, d,
                                                         pb.reference, pb.simulation, &trace);

@@ -19,12 +19,12 @@ namespace tuner_cli {
 
 struct ExperimentOptions {
   std::string file;
-  std::optional<int> seeds;     ///< run the first N seeds of the file (1..N beyond its list)
-  double budget_scale = 1.0;    ///< multiplies every tuned variant's evaluation budget
-  std::optional<int> threads;   ///< evaluator threads (default: the base job's)
-  std::string out_dir;          ///< report folder; default runs/paper/<experiment>/<run id>
-  bool json_output = false;     ///< print results.json's summary on stdout
-  std::string command;          ///< provenance
+  std::optional<int> seeds;    ///< run the first N seeds of the file (1..N beyond its list)
+  double budget_scale = 1.0;   ///< multiplies every tuned variant's evaluation budget
+  std::optional<int> threads;  ///< evaluator threads (default: the base job's)
+  std::string out_dir;         ///< report folder; default runs/paper/<experiment>/<run id>
+  bool json_output = false;    ///< print results.json's summary on stdout
+  std::string command;         ///< provenance
 };
 
 /// Exit codes: 0 done, 2 invalid experiment file (jobs::JobError / InputError), 1 other errors.

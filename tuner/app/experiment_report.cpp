@@ -139,9 +139,8 @@ json orderings_json(const ExperimentRun& run, const json& cells) {
                     [](double x) { return std::isfinite(x) && std::abs(x) < kRoundOff; }))
       verdicts.push_back("every value of ours is at round-off level (< 1e-12): no ordering");
     const bool paper_full =
-        names.size() > 1 && std::all_of(paper.begin(), paper.end(), [](double p) {
-          return std::isfinite(p);
-        });
+        names.size() > 1 &&
+        std::all_of(paper.begin(), paper.end(), [](double p) { return std::isfinite(p); });
     if (paper_full) {
       const auto pi = ascending(paper);
       o["paper"] = json::array();
@@ -172,12 +171,15 @@ json orderings_json(const ExperimentRun& run, const json& cells) {
       std::string best;
       double bv = kNaN;
       for (size_t k = 0; k < names.size(); ++k)
-        if (std::isfinite(ours[k]) && (!std::isfinite(bv) || (lowest ? ours[k] < bv : ours[k] > bv))) {
+        if (std::isfinite(ours[k]) &&
+            (!std::isfinite(bv) || (lowest ? ours[k] < bv : ours[k] > bv))) {
           bv = ours[k];
           best = names[k];
         }
-      o["claim"] = {{"best", claim->best}, {"direction", claim->direction},
-                    {"source", claim->source}, {"ours_best", best.empty() ? json() : json(best)}};
+      o["claim"] = {{"best", claim->best},
+                    {"direction", claim->direction},
+                    {"source", claim->source},
+                    {"ours_best", best.empty() ? json() : json(best)}};
       verdicts.push_back(best == claim->best
                              ? "paper's " + claim->direction + " (" + claim->best + ") is ours too"
                              : "paper's " + claim->direction + " is " + claim->best + ", ours is " +
@@ -195,13 +197,18 @@ json orderings_json(const ExperimentRun& run, const json& cells) {
 
 // ---- plots ----
 
+results::svg::Plot empty_plot(const std::string& title, int height) {
+  results::svg::Plot plot;
+  plot.title = title;
+  plot.width = 760;
+  plot.height = height;
+  return plot;
+}
+
 results::svg::Plot signal_plot(const ExperimentRun& run, const jobs::ExperimentPlot& p,
                                const json& cells) {
   namespace svg = results::svg;
-  svg::Plot plot;
-  plot.title = p.title;
-  plot.width = 760;
-  plot.height = 380;
+  svg::Plot plot = empty_plot(p.title, 380);
   plot.x.label = "t (s)";
   const std::string& sc = p.scenarios.front();
   const auto& pal = svg::palette();
@@ -222,8 +229,10 @@ results::svg::Plot signal_plot(const ExperimentRun& run, const jobs::ExperimentP
       for (double e : s.feedback_error) l.y.push_back(std::abs(e));
       plot.lines.push_back(l);
       // Our band (first seed) solid, the paper's dashed, over the steady window.
-      const double t_end = s.t.back(), t_start = std::max(s.t.front(), t_end - run.spec->steady_window);
-      const double band = tuner::steady_state_band(s.t, s.feedback_error, run.spec->steady_window).band;
+      const double t_end = s.t.back(),
+                   t_start = std::max(s.t.front(), t_end - run.spec->steady_window);
+      const double band =
+          tuner::steady_state_band(s.t, s.feedback_error, run.spec->steady_window).band;
       svg::Line b{"", {t_start, t_end}, {band, band}, colour, false, 2.6};
       plot.lines.push_back(b);
       for (const auto& c : cells)
@@ -232,19 +241,14 @@ results::svg::Plot signal_plot(const ExperimentRun& run, const jobs::ExperimentP
           const double pb = c["paper"].get<double>();
           plot.lines.push_back({"", {s.t.front(), t_end}, {pb, pb}, colour, true, 1.2});
         }
-    } else if (p.kind == "position") {
-      plot.y.label = "x (m)";
-      l.y = s.x;
-      if (!reference_drawn) {
-        plot.lines.push_back({"reference", s.t, s.x_ref, "#000000", true, 1.2});
-        reference_drawn = true;
-      }
-      plot.lines.push_back(l);
     } else {
-      plot.y.label = "X-axis speed (m/s)";
-      l.y = s.x_speed;
+      // position: X vs its reference; x_speed: X-axis speed vs the desired speed.
+      const bool position = p.kind == "position";
+      plot.y.label = position ? "x (m)" : "X-axis speed (m/s)";
+      l.y = position ? s.x : s.x_speed;
       if (!reference_drawn) {
-        plot.lines.push_back({"desired", s.t, s.x_speed_ref, "#000000", true, 1.2});
+        plot.lines.push_back({position ? "reference" : "desired", s.t,
+                              position ? s.x_ref : s.x_speed_ref, "#000000", true, 1.2});
         reference_drawn = true;
       }
       plot.lines.push_back(l);
@@ -256,10 +260,7 @@ results::svg::Plot signal_plot(const ExperimentRun& run, const jobs::ExperimentP
 results::svg::Plot bars_plot(const ExperimentRun& run, const jobs::ExperimentPlot& p,
                              const json& cells) {
   namespace svg = results::svg;
-  svg::Plot plot;
-  plot.title = p.title;
-  plot.width = 760;
-  plot.height = 400;
+  svg::Plot plot = empty_plot(p.title, 400);
   const std::string u = unit_of(run, p.metric);
   plot.y.label = p.metric + (u.empty() ? "" : " (" + u + ")");
   plot.y.log = p.log_y;
@@ -289,8 +290,12 @@ results::svg::Plot bars_plot(const ExperimentRun& run, const jobs::ExperimentPlo
           continue;
         const double med = val(c["ours"]["median"]);
         if (std::isfinite(med) && (!p.log_y || med > 0))
-          plot.bands.push_back({g == 0 ? v.name : "", {x0 + 0.1, x0 + 0.9},
-                                {floor_value, floor_value}, {med, med}, colour, 0.55});
+          plot.bands.push_back({g == 0 ? v.name : "",
+                                {x0 + 0.1, x0 + 0.9},
+                                {floor_value, floor_value},
+                                {med, med},
+                                colour,
+                                0.55});
         const double lo = val(c["ours"]["min"]), hi = val(c["ours"]["max"]);
         if (std::isfinite(lo) && std::isfinite(hi))
           plot.lines.push_back({"", {x0 + 0.5, x0 + 0.5}, {lo, hi}, "#333333", false, 1.4});
@@ -298,7 +303,9 @@ results::svg::Plot bars_plot(const ExperimentRun& run, const jobs::ExperimentPlo
           plot.lines.push_back({g == 0 && i == 0 ? "paper (dashed)" : "",
                                 {x0 + 0.05, x0 + 0.95},
                                 {c["paper"].get<double>(), c["paper"].get<double>()},
-                                "#000000", true, 2.0});
+                                "#000000",
+                                true,
+                                2.0});
       }
     }
   plot.x.min = -0.5;
@@ -396,25 +403,26 @@ json write_experiment_report(const ExperimentRun& run, const std::string& folder
     const results::svg::Plot plot =
         p.kind == "bars" ? bars_plot(run, p, r["cells"]) : signal_plot(run, p, r["cells"]);
     std::string text = results::svg::render(plot);
-    results::write_file_atomically(folder / p.file, "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n" + text + "\n");
+    results::write_file_atomically(folder / p.file,
+                                   "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n" + text + "\n");
     svgs.emplace_back(&p, std::move(text));
   }
   // Tables shared by both reports.
-  const std::vector<std::string> cell_head = {"variant", "scenario", "metric", "unit", "paper",
-                                              "ours (median)", "spread min-max", "IQR", "seeds ok",
-                                              "verdict", "paper source"};
+  const std::vector<std::string> cell_head = {"variant",  "scenario",      "metric",         "unit",
+                                              "paper",    "ours (median)", "spread min-max", "IQR",
+                                              "seeds ok", "verdict",       "paper source"};
   std::vector<std::vector<std::string>> cell_rows;
   for (const auto& c : r["cells"]) {
     const json& o = c["ours"];
     const int n = static_cast<int>(o["values"].size()), failed = o["failed"].get<int>();
-    cell_rows.push_back({c["variant"], c["scenario"], c["metric"], c["unit"],
-                         c["paper"].is_number() ? h(c["paper"].get<double>()) : "not reported",
-                         h(val(o["median"])),
-                         h(val(o["min"])) + " - " + h(val(o["max"])),
-                         h(val(o["q1"])) + " - " + h(val(o["q3"])),
-                         std::to_string(n - failed) + "/" + std::to_string(n), c["verdict"],
-                         c["source"].get<std::string>() +
-                             (c["note"].get<std::string>().empty() ? "" : " (" + c["note"].get<std::string>() + ")")});
+    cell_rows.push_back(
+        {c["variant"], c["scenario"], c["metric"], c["unit"],
+         c["paper"].is_number() ? h(c["paper"].get<double>()) : "not reported", h(val(o["median"])),
+         h(val(o["min"])) + " - " + h(val(o["max"])), h(val(o["q1"])) + " - " + h(val(o["q3"])),
+         std::to_string(n - failed) + "/" + std::to_string(n), c["verdict"],
+         c["source"].get<std::string>() + (c["note"].get<std::string>().empty()
+                                               ? ""
+                                               : " (" + c["note"].get<std::string>() + ")")});
   }
   const std::vector<std::string> ord_head = {"scenario", "metric", "ours, ascending (median)",
                                              "paper, ascending", "verdict"};
@@ -423,10 +431,11 @@ json write_experiment_report(const ExperimentRun& run, const std::string& folder
     std::string paper = o.contains("paper_text") ? o["paper_text"].get<std::string>() : "";
     if (o.contains("claim"))
       paper += (paper.empty() ? "" : "; ") + std::string("claims ") +
-               o["claim"]["best"].get<std::string>() + " " + o["claim"]["direction"].get<std::string>() +
-               " (" + o["claim"]["source"].get<std::string>() + ")";
-    ord_rows.push_back({o["scenario"], o["metric"], o["ours_text"], paper.empty() ? "not reported" : paper,
-                        o["verdict"]});
+               o["claim"]["best"].get<std::string>() + " " +
+               o["claim"]["direction"].get<std::string>() + " (" +
+               o["claim"]["source"].get<std::string>() + ")";
+    ord_rows.push_back({o["scenario"], o["metric"], o["ours_text"],
+                        paper.empty() ? "not reported" : paper, o["verdict"]});
   }
   std::vector<std::vector<std::string>> run_rows;
   for (const auto& v : r["variants"]) {
@@ -442,14 +451,17 @@ json write_experiment_report(const ExperimentRun& run, const std::string& folder
     }
     std::string fail_text;
     for (const auto& f : failures) fail_text += (fail_text.empty() ? "" : "; ") + f;
-    run_rows.push_back({v["name"],
-                        v["tuned"].get<bool>() ? v["optimizer"].dump() : "not tuned (its values)",
-                        v["tuned"].get<bool>() ? std::to_string(v["budget"].get<std::int64_t>()) : "-",
-                        costs.empty() ? "-" : h(results::median(costs)), h(wall),
-                        fail_text.empty() ? "none" : fail_text});
+    run_rows.push_back(
+        {v["name"], v["tuned"].get<bool>() ? v["optimizer"].dump() : "not tuned (its values)",
+         v["tuned"].get<bool>() ? std::to_string(v["budget"].get<std::int64_t>()) : "-",
+         costs.empty() ? "-" : h(results::median(costs)), h(wall),
+         fail_text.empty() ? "none" : fail_text});
   }
-  const std::vector<std::string> run_head = {"variant", "optimizer (as run)", "evaluations per seed",
-                                             "tuning cost (median)", "wall time, all seeds (s)",
+  const std::vector<std::string> run_head = {"variant",
+                                             "optimizer (as run)",
+                                             "evaluations per seed",
+                                             "tuning cost (median)",
+                                             "wall time, all seeds (s)",
                                              "rollouts stopped early"};
   std::vector<std::vector<std::string>> choice_rows;
   for (const auto& c : spec.choices) choice_rows.push_back({c.what, c.choice, c.reason});
@@ -459,8 +471,8 @@ json write_experiment_report(const ExperimentRun& run, const std::string& folder
     const std::string v = c["verdict"];
     if (v.rfind("ours", 0) == 0 || v.rfind("no value", 0) == 0)
       differ.push_back(c["variant"].get<std::string>() + ", " + c["scenario"].get<std::string>() +
-                       ", " + c["metric"].get<std::string>() + ": paper " +
-                       h(val(c["paper"])) + ", ours " + h(val(c["ours"]["median"])) + " " +
+                       ", " + c["metric"].get<std::string>() + ": paper " + h(val(c["paper"])) +
+                       ", ours " + h(val(c["ours"]["median"])) + " " +
                        c["unit"].get<std::string>() + " - " + v);
   }
   for (const auto& o : r["orderings"]) {
@@ -506,7 +518,8 @@ json write_experiment_report(const ExperimentRun& run, const std::string& folder
   md << "## Orderings (computed from our medians)\n\n" << md_table(ord_head, ord_rows) << "\n";
   md << "## Plots\n\n" << plot_note << "\n\n";
   for (const auto& p : spec.plots)
-    md << "- " << p.figure << ": " << p.title << "\n\n  ![" << p.figure << "](" << p.file << ")\n\n";
+    md << "- " << p.figure << ": " << p.title << "\n\n  ![" << p.figure << "](" << p.file
+       << ")\n\n";
   md << "## Runs\n\n" << md_table(run_head, run_rows) << "\n";
   md << "## Where and why ours differ\n\n" << why_intro << "\n\n";
   if (differ.empty()) md << "No cell differs by more than 10 % and every ordering agrees.\n\n";
@@ -519,20 +532,26 @@ json write_experiment_report(const ExperimentRun& run, const std::string& folder
   std::ostringstream body;
   body << "<h1>" << results::svg::escape(spec.title) << "</h1>\n<p>"
        << results::svg::escape(intro.str()) << "</p>\n";
-  body << "<h2>Cells: the paper's number beside ours</h2>\n" << results::html_table(cell_head, cell_rows);
-  body << "<h2>Orderings (computed from our medians)</h2>\n" << results::html_table(ord_head, ord_rows);
+  body << "<h2>Cells: the paper's number beside ours</h2>\n"
+       << results::html_table(cell_head, cell_rows);
+  body << "<h2>Orderings (computed from our medians)</h2>\n"
+       << results::html_table(ord_head, ord_rows);
   body << "<h2>Plots</h2>\n<p class=\"note\">" << results::svg::escape(plot_note)
        << "</p>\n<div class=\"plots\">\n";
   for (const auto& [p, text] : svgs)
     body << "<figure><figcaption>" << results::svg::escape(p->figure + ": " + p->title)
-         << "</figcaption>\n" << text << "</figure>\n";
+         << "</figcaption>\n"
+         << text << "</figure>\n";
   body << "</div>\n<h2>Runs</h2>\n" << results::html_table(run_head, run_rows);
-  body << "<h2>Where and why ours differ</h2>\n<p>" << results::svg::escape(why_intro) << "</p>\n<ul>\n";
-  if (differ.empty()) body << "<li>No cell differs by more than 10 % and every ordering agrees.</li>\n";
+  body << "<h2>Where and why ours differ</h2>\n<p>" << results::svg::escape(why_intro)
+       << "</p>\n<ul>\n";
+  if (differ.empty())
+    body << "<li>No cell differs by more than 10 % and every ordering agrees.</li>\n";
   for (const auto& d : differ) body << "<li>" << results::svg::escape(d) << "</li>\n";
   body << "</ul>\n<h2>Choices (what the paper leaves unspecified)</h2>\n"
        << results::html_table({"what", "our choice", "why"}, choice_rows);
-  results::write_file_atomically(folder / "report.html", results::html_page(spec.title, body.str()));
+  results::write_file_atomically(folder / "report.html",
+                                 results::html_page(spec.title, body.str()));
   results::write_file_atomically(folder / "results.json", r.dump(2) + "\n");
   return r;
 }

@@ -32,8 +32,7 @@ void check_size(const char* fn, const char* arg, std::span<const double> t,
 
 }  // namespace
 
-double error_settling_time(std::span<const double> t, std::span<const double> e,
-                           double fraction) {
+double error_settling_time(std::span<const double> t, std::span<const double> e, double fraction) {
   check_time("error_settling_time", t);
   check_size("error_settling_time", "e", t, e);
   if (!(fraction > 0.0 && fraction < 1.0))

@@ -36,11 +36,11 @@ std::span<const ExperimentMetricInfo> experiment_metrics();
 const ExperimentMetricInfo* find_experiment_metric(std::string_view name);
 
 struct ExperimentVariant {
-  std::string name;               ///< label in the report, e.g. "PSO-RBF-FOSMC"
-  std::string description;        ///< what it is, in the paper's words
-  nlohmann::json controller;      ///< a job "controller" object
-  nlohmann::json optimizer;       ///< a job optimizer object; null = not tuned (its values)
-  nlohmann::json rbf_fit;         ///< a job "rbf_fit" object; null = the base job's
+  std::string name;           ///< label in the report, e.g. "PSO-RBF-FOSMC"
+  std::string description;    ///< what it is, in the paper's words
+  nlohmann::json controller;  ///< a job "controller" object
+  nlohmann::json optimizer;   ///< a job optimizer object; null = not tuned (its values)
+  nlohmann::json rbf_fit;     ///< a job "rbf_fit" object; null = the base job's
   bool tuned() const { return !optimizer.is_null(); }
 };
 
@@ -73,9 +73,9 @@ struct ExperimentChoice {
 };
 
 struct ExperimentSpec {
-  std::string name;    ///< folder-safe, e.g. "robustness"
+  std::string name;  ///< folder-safe, e.g. "robustness"
   std::string title;
-  std::string paper;   ///< the part of the paper it reproduces
+  std::string paper;  ///< the part of the paper it reproduces
   std::vector<std::uint64_t> seeds{1, 2, 3};
   nlohmann::json base_job;
   /// Signal whose band / settling the cells "error_band" and "error_settling_time" measure:
