@@ -86,3 +86,26 @@ test -z "$(ls -A "$tmp/exists")"
 test "$code2" -eq 2 && grep -qF 'cannot open the file' "$tmp/missing.err"
 test "$code3" -eq 2 && grep -qF 'malformed JSON' "$tmp/malformed.err"
 echo "experiment bad input: all rejected with the field named"
+
+# The schema file documents the format: the paper's files conform to it (when python3-jsonschema
+# is installed), and docs/paper.md names every field of it.
+python3 - "$SRC" <<'PY'
+import json, sys
+src = sys.argv[1]
+schema = json.load(open(f"{src}/jobs/schema/experiment.schema.json"))
+doc = open(f"{src}/docs/paper.md").read()
+fields = set(schema["properties"])
+for d in schema["definitions"].values():
+    fields |= set(d.get("properties", {}))
+missing = sorted(f for f in fields if f"`{f}`" not in doc)
+assert not missing, f"docs/paper.md does not document {missing}"
+try:
+    import jsonschema
+except ImportError:
+    print("python3-jsonschema not installed: schema conformance of jobs/paper/*.json not checked")
+    sys.exit(0)
+jsonschema.Draft7Validator.check_schema(schema)
+for name in ["ablation", "comparison", "robustness", "response"]:
+    jsonschema.validate(json.load(open(f"{src}/jobs/paper/{name}.json")), schema)
+print("jobs/paper/*.json conform to jobs/schema/experiment.schema.json")
+PY
