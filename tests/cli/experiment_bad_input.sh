@@ -8,16 +8,43 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 BASE="$SRC/jobs/paper/ablation.json"
 
-# expect_error NAME PYTHON_EDIT EXPECTED_TEXT [extra tuner options]
-expect_error() {
-  local name=$1 edit=$2 want=$3
-  shift 3
-  python3 - "$BASE" "$tmp/$name.json" "$edit" <<'PY'
+# Every bad file is written by one Python process (each start costs time on a loaded machine).
+python3 - "$BASE" "$tmp" <<'PY'
 import json, sys
-d = json.load(open(sys.argv[1]))
-exec(sys.argv[3])
-json.dump(d, open(sys.argv[2], "w"))
+cases = {
+    'unknown_field': 'd["variantz"] = d.pop("variants")',
+    'missing_cells': 'del d["cells"]',
+    'cell_variant': 'd["cells"][0]["variant"] = "PSO-FOSMCC"',
+    'cell_scenario': 'd["cells"][1]["scenario"] = "windy"',
+    'cell_metric': 'd["cells"][2]["metric"] = "error_bnd"',
+    'cell_paper': 'd["cells"][0]["paper"] = "3e-4"',
+    'duplicate_cell': 'd["cells"].append(dict(d["cells"][0]))',
+    'base_controller': 'd["base_job"]["controller"] = {"type": "pid"}',
+    'base_field': 'd["base_job"]["simulation"]["dt"] = -1',
+    'variant_type': 'd["variants"][0]["controller"]["type"] = "fosmcc"',
+    'variant_population': 'd["variants"][1]["optimizer"]["population"] = 1',
+    'duplicate_variant': 'd["variants"][1]["name"] = "FOSMC"',
+    'plot_kind': 'd["plots"][0]["kind"] = "errors"',
+    'plot_file': 'd["plots"][0]["file"] = "../x.svg"',
+    'plot_metric': 'del d["plots"][2]["metric"]',
+    'feedback': 'd["feedback_error"] = "lateal"',
+    'window': 'd["steady_window"] = 0',
+    'seeds': 'd["seeds"] = [1, 1]',
+    'claim': 'd["claims"] = [{"scenario": "nominal", "metric": "rise_time", "best": "FOSMC", "direction": "lowest", "source": "x"}]',
+    'choice': 'd["choices"][0].pop("reason")',
+    'many': 'd["cells"][0]["variant"] = "X"; d["plots"][0]["kind"] = "y"',
+    "scale": "pass",
+}
+for name, edit in cases.items():
+    d = json.load(open(sys.argv[1]))
+    exec(edit)
+    json.dump(d, open(f"{sys.argv[2]}/{name}.json", "w"))
 PY
+
+# expect_error NAME EXPECTED_TEXT [extra tuner options]: exit 2, the text on stderr, nothing written.
+expect_error() {
+  local name=$1 want=$2
+  shift 2
   set +e
   "$TUNER" experiment "$tmp/$name.json" --out "$tmp/out-$name" "$@" > "$tmp/$name.out" 2> "$tmp/$name.err"
   local code=$?
@@ -33,44 +60,32 @@ PY
   fi
 }
 
-expect_error unknown_field 'd["variantz"] = d.pop("variants")' \
-  '/variantz: unknown field; did you mean "variants"?'
-expect_error missing_cells 'del d["cells"]' ': /cells: is required'
-expect_error cell_variant 'd["cells"][0]["variant"] = "PSO-FOSMCC"' \
-  '/cells/0/variant: no variant named "PSO-FOSMCC"'
-expect_error cell_scenario 'd["cells"][1]["scenario"] = "windy"' \
-  '/cells/1/scenario: no scenario "windy" in base_job'
-expect_error cell_metric 'd["cells"][2]["metric"] = "error_bnd"' \
-  '/cells/2/metric: "error_bnd" is not one of'
-expect_error cell_paper 'd["cells"][0]["paper"] = "3e-4"' \
-  '/cells/0/paper: must be a finite number, or null'
-expect_error duplicate_cell 'd["cells"].append(dict(d["cells"][0]))' 'duplicate cell (FOSMC, nominal, error_band)'
-expect_error base_controller 'd["base_job"]["controller"] = {"type": "pid"}' \
-  '/base_job/controller: is set by the experiment (per variant)'
-expect_error base_field 'd["base_job"]["simulation"]["dt"] = -1' '/base_job/simulation/dt:'
-expect_error variant_type 'd["variants"][0]["controller"]["type"] = "fosmcc"' \
-  '/variants/0/controller/type:'
-expect_error variant_population 'd["variants"][1]["optimizer"]["population"] = 1' \
-  '/variants/1/optimizer/population: must be >= 2'
-expect_error duplicate_variant 'd["variants"][1]["name"] = "FOSMC"' \
-  '/variants/1/name: duplicate variant name "FOSMC"'
-expect_error plot_kind 'd["plots"][0]["kind"] = "errors"' \
-  '/plots/0/kind: "errors" is not one of'
-expect_error plot_file 'd["plots"][0]["file"] = "../x.svg"' '/plots/0/file: must be a plain file name'
-expect_error plot_metric 'del d["plots"][2]["metric"]' '/plots/2/metric: is required'
-expect_error feedback 'd["feedback_error"] = "lateal"' \
-  '/feedback_error: "lateal" is not one of "along_track", "lateral", "joint1"; did you mean "lateral"?'
-expect_error window 'd["steady_window"] = 0' '/steady_window: must be in (0, 600], got 0'
-expect_error seeds 'd["seeds"] = [1, 1]' '/seeds/1: duplicate seed 1'
-expect_error claim 'd["claims"] = [{"scenario": "nominal", "metric": "rise_time", "best": "FOSMC", "direction": "lowest", "source": "x"}]' \
-  '/claims/0: no cell (FOSMC, nominal, rise_time)'
-expect_error choice 'd["choices"][0].pop("reason")' '/choices/0/reason: is required'
+expect_error unknown_field  '/variantz: unknown field; did you mean "variants"?'
+expect_error missing_cells ': /cells: is required'
+expect_error cell_variant  '/cells/0/variant: no variant named "PSO-FOSMCC"'
+expect_error cell_scenario  '/cells/1/scenario: no scenario "windy" in base_job'
+expect_error cell_metric  '/cells/2/metric: "error_bnd" is not one of'
+expect_error cell_paper  '/cells/0/paper: must be a finite number, or null'
+expect_error duplicate_cell 'duplicate cell (FOSMC, nominal, error_band)'
+expect_error base_controller  '/base_job/controller: is set by the experiment (per variant)'
+expect_error base_field '/base_job/simulation/dt:'
+expect_error variant_type  '/variants/0/controller/type:'
+expect_error variant_population  '/variants/1/optimizer/population: must be >= 2'
+expect_error duplicate_variant  '/variants/1/name: duplicate variant name "FOSMC"'
+expect_error plot_kind  '/plots/0/kind: "errors" is not one of'
+expect_error plot_file '/plots/0/file: must be a plain file name'
+expect_error plot_metric '/plots/2/metric: is required'
+expect_error feedback  '/feedback_error: "lateal" is not one of "along_track", "lateral", "joint1"; did you mean "lateral"?'
+expect_error window '/steady_window: must be in (0, 600], got 0'
+expect_error seeds '/seeds/1: duplicate seed 1'
+expect_error claim  '/claims/0: no cell (FOSMC, nominal, rise_time)'
+expect_error choice '/choices/0/reason: is required'
 # Every problem at once.
-expect_error many 'd["cells"][0]["variant"] = "X"; d["plots"][0]["kind"] = "y"' '/plots/0/kind:'
+expect_error many '/plots/0/kind:'
 grep -qF '/cells/0/variant:' "$tmp/many.err"
 
 # Options and files.
-expect_error scale 'pass' '--budget-scale' --budget-scale 0
+expect_error scale '--budget-scale' --budget-scale 0
 mkdir "$tmp/exists"
 set +e
 "$TUNER" experiment "$BASE" --out "$tmp/exists" 2> "$tmp/exists.err"

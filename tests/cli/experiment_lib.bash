@@ -21,4 +21,6 @@ PY
   # Nothing but the report is left behind (no temporary folder).
   test "$(ls -A "$tmp" | sort | tr '\n' ' ')" = "log out.json report "
   python3 "$src/tests/cli/experiment_check.py" "$file" "$tmp/report" "$seeds"
+  rm -rf "$tmp"
+  trap - EXIT
 }
