@@ -119,9 +119,11 @@ TEST(JobValidate, NonObjectsNeverThrow) {
   EXPECT_FALSE(jobs::validate(job).empty());
 }
 
-TEST(JobValidate, ExamplesAndPaperJobsAreValid) {
+// jobs/paper holds experiment files (a base job plus variants), checked by
+// tests/jobs/experiment_test.cpp: every variant's job is validated there.
+TEST(JobValidate, ExampleAndBenchJobsAreValid) {
   size_t checked = 0;
-  for (const char* sub : {"jobs/examples", "jobs/paper", "jobs/bench"}) {
+  for (const char* sub : {"jobs/examples", "jobs/bench"}) {
     const fs::path dir = kSource / sub;
     if (!fs::exists(dir)) continue;
     for (const auto& entry : fs::directory_iterator(dir)) {
