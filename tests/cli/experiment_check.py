@@ -112,13 +112,16 @@ for g in groups:
     assert text in md, text
     paper = [c["paper"] for c in members]
     verdict = []
-    if all(m is not None and abs(m) < 1e-12 for m in med):
+    round_off = all(m is not None and abs(m) < 1e-12 for m in med)
+    if round_off:
         verdict.append("every value of ours is at round-off level (< 1e-12): no ordering")
-    if len(members) > 1 and all(p is not None for p in paper):
+    if not round_off and len(members) > 1 and all(p is not None for p in paper):
         pairs = [(a, b) for a in range(len(members)) for b in range(len(members)) if paper[a] < paper[b]]
         rev = sum(1 for a, b in pairs if not (med[a] is not None and med[b] is not None and med[a] < med[b]))
         verdict.append("ordering agrees" if rev == 0 else f"ordering differs ({rev} of {len(pairs)} pairs reversed)")
     claims = [cl for cl in spec.get("claims", []) if (cl["scenario"], cl["metric"]) == g]
+    if round_off:
+        claims = []
     for cl in claims[-1:]:
         finite = [(med[i], members[i]["variant"]) for i in range(len(members)) if med[i] is not None]
         best = None

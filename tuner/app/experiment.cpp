@@ -28,6 +28,8 @@ namespace {
 using nlohmann::json;
 namespace fs = std::filesystem;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+/// Relative change of the reference speed that ends the speed step (round-off of a constant).
+constexpr double kSameSpeed = 1e-12;
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -73,6 +75,27 @@ std::map<std::string, double> rollout_metrics(const jobs::ExperimentSpec& spec,
   m["speed_settling_time"] = r.metrics.settling_time;
   m["rise_time"] = r.metrics.rise_time;
   m["overshoot_percent"] = r.metrics.overshoot_percent;
+  if (mobile) {
+    // The speed step from rest to the reference speed at t = 0, over the samples before the
+    // reference speed first changes: the rollout's own step metrics take the final reference
+    // speed as the target, which is 0 when a straight line of given length ends with the run
+    // (the 15 m run of section 4.2).
+    const double v0 = tr.base_speed_ref[0];
+    size_t end = 1;
+    while (end < un &&
+           std::abs(tr.base_speed_ref[end] - v0) <= kSameSpeed * std::max(1.0, std::abs(v0)))
+      ++end;
+    if (end >= 2) {
+      tuner::StepResponseOptions so;
+      so.y_initial = 0.0;
+      so.y_final = v0;
+      const tuner::StepResponse sr =
+          tuner::step_response(t.subspan(0, end), {tr.base_speed.data(), end}, so);
+      m["rise_time"] = sr.rise_defined ? sr.rise_time : kNaN;
+      m["overshoot_percent"] = sr.step_defined ? sr.overshoot_percent : kNaN;
+      m["speed_settling_time"] = sr.settled ? sr.settling_time : kNaN;
+    }
+  }
   m["lateral_rmse"] = r.metrics.lateral_rmse;
   m["along_track_rmse"] = r.metrics.along_track_rmse;
   if (series) {

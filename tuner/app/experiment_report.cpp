@@ -135,8 +135,10 @@ json orderings_json(const ExperimentRun& run, const json& cells) {
     }
     o["ours_text"] = text;
     std::vector<std::string> verdicts;
-    if (std::all_of(ours.begin(), ours.end(),
-                    [](double x) { return std::isfinite(x) && std::abs(x) < kRoundOff; }))
+    const bool round_off = std::all_of(ours.begin(), ours.end(), [](double x) {
+      return std::isfinite(x) && std::abs(x) < kRoundOff;
+    });
+    if (round_off)
       verdicts.push_back("every value of ours is at round-off level (< 1e-12): no ordering");
     const bool paper_full =
         names.size() > 1 &&
@@ -160,13 +162,14 @@ json orderings_json(const ExperimentRun& run, const json& cells) {
           }
       o["pairs"] = pairs;
       o["pairs_reversed"] = reversed;
-      verdicts.push_back(reversed == 0 ? "ordering agrees"
-                                       : "ordering differs (" + std::to_string(reversed) + " of " +
-                                             std::to_string(pairs) + " pairs reversed)");
+      if (!round_off)
+        verdicts.push_back(reversed == 0 ? "ordering agrees"
+                                         : "ordering differs (" + std::to_string(reversed) +
+                                               " of " + std::to_string(pairs) + " pairs reversed)");
     } else {
       o["paper"] = nullptr;
     }
-    if (claim) {
+    if (claim && !round_off) {
       const bool lowest = claim->direction == "lowest";
       std::string best;
       double bv = kNaN;
