@@ -4,25 +4,18 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
-#include <fstream>
 #include <set>
-#include <sstream>
 
 #include "jobs/job_spec.hpp"
+#include "json_file.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
 
+using jobs_test::kSource;
+using jobs_test::read_json;
+
 namespace {
-const fs::path kSource = TUNER_SOURCE_DIR;
-
-json read_json(const fs::path& p) {
-  std::ifstream in(p);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return jobs::parse_json_text(ss.str(), p.string());
-}
-
 std::vector<jobs::JobIssue> issues_of(const json& doc) {
   try {
     jobs::parse_experiment(doc, "x.json");

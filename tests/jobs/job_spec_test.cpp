@@ -7,19 +7,13 @@
 #include <fstream>
 #include <sstream>
 
+#include "json_file.hpp"
+
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-namespace {
-const fs::path kSource = TUNER_SOURCE_DIR;
-
-json read_json(const fs::path& p) {
-  std::ifstream in(p);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return jobs::parse_json_text(ss.str(), p.string());
-}
-}  // namespace
+using jobs_test::kSource;
+using jobs_test::read_json;
 
 TEST(JobSpec, EmptyJobGetsEveryDefault) {
   const jobs::JobSpec spec = jobs::parse(json::object());
