@@ -32,4 +32,12 @@ code=$?
 set -e
 test "$code" -eq 2
 grep -q "malformed JSON" "$tmp/err2.txt"
+
+# Closed-loop options on an open-loop job: exit 2 naming the controller type.
+set +e
+"$TUNER" simulate "$SRC/tests/cli/open_loop.json" --seed 3 2> "$tmp/err3.txt" > /dev/null
+code=$?
+set -e
+test "$code" -eq 2
+grep -q "open_loop.json: /controller/type: --gains, --scenario and --seed need a closed-loop" "$tmp/err3.txt"
 echo "1 passed, 0 failed"

@@ -126,9 +126,10 @@ int run_simulate_open_loop(const std::string& job_path, const std::string& trace
 int run_simulate(const SimulateOptions& o) {
   const json given = read_json_file(o.job_path);
   if (is_open_loop(given)) {
-    if (!o.gains_path.empty() || !o.scenario.empty())
-      throw InputError(o.job_path, {{"/controller/type",
-                                     "--gains and --scenario need a closed-loop controller"}});
+    if (!o.gains_path.empty() || !o.scenario.empty() || o.seed)
+      throw InputError(
+          o.job_path,
+          {{"/controller/type", "--gains, --scenario and --seed need a closed-loop controller"}});
     return run_simulate_open_loop(o.job_path, o.trace_path, o.json_output);
   }
   return run_simulate_closed_loop(o, given);
