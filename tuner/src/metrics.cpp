@@ -1,6 +1,7 @@
 // Metrics on sampled signals. Definitions, formulas and units: tuner/metrics.hpp and
 // docs/metrics.md.
 #include "tuner/metrics.hpp"
+#include "tuner/paper_metrics.hpp"
 
 #include <algorithm>
 #include <array>
@@ -425,6 +426,57 @@ const MetricInfo* find_metric(std::string_view name) {
     if (m.name == name) return &m;
   }
   return nullptr;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Figures of the seed paper's experiments (tuner/paper_metrics.hpp).
+
+double error_settling_time(std::span<const double> t, std::span<const double> e, double fraction) {
+  constexpr std::string_view fn = "error_settling_time";
+  check_signal(fn, t, "e", e);
+  if (!(fraction > 0.0 && fraction < 1.0)) {
+    std::ostringstream os;
+    os << "fraction: must be in (0, 1), got " << fraction;
+    fail(fn, os.str());
+  }
+  double peak = 0.0;
+  for (double v : e) {
+    if (!std::isfinite(v)) return kNaN;
+    peak = std::max(peak, std::abs(v));
+  }
+  if (peak == 0.0) return 0.0;
+  const double band = fraction * peak;
+  const size_t n = e.size();
+  if (std::abs(e[n - 1]) > band) return kNaN;
+  // Last sample outside the band; the exit lies between it and the next one.
+  size_t last_out = n;
+  for (size_t k = n; k-- > 0;)
+    if (std::abs(e[k]) > band) {
+      last_out = k;
+      break;
+    }
+  if (last_out == n) return 0.0;
+  const double a0 = std::abs(e[last_out]), a1 = std::abs(e[last_out + 1]);
+  const double s = (a0 - band) / (a0 - a1);  // a0 > band >= a1, so s in (0, 1]
+  const double t_exit = t[last_out] + s * (t[last_out + 1] - t[last_out]);
+  return t_exit - t.front();
+}
+
+double mean_rate(std::span<const double> t, std::span<const double> x) {
+  check_signal("mean_rate", t, "x", x);
+  return (x.back() - x.front()) / (t.back() - t.front());
+}
+
+double final_window_mean(std::span<const double> t, std::span<const double> y, double window) {
+  constexpr std::string_view fn = "final_window_mean";
+  check_signal(fn, t, "y", y);
+  if (!(std::isfinite(window) && window > 0.0)) {
+    std::ostringstream os;
+    os << "window: must be finite and > 0, got " << window;
+    fail(fn, os.str());
+  }
+  const double start = std::max(t.front(), t.back() - window);
+  return integrate(fn, "y", t, y, start, [](double, double v) { return v; }) / (t.back() - start);
 }
 
 }  // namespace tuner
