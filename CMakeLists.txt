@@ -16,7 +16,7 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 # Determinism: no -ffast-math, no FMA contraction differences between TUs.
 # -Wno-restrict: GCC 12 reports false positives inside std::string concatenation (GCC PR 105329).
-add_compile_options(-Wall -Wextra -Wno-restrict -ffp-contract=off)
+add_compile_options(-Wall -Wextra -Wno-restrict -ffp-contract=off -fno-math-errno)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(NLopt REQUIRED)

@@ -301,17 +301,22 @@ SumOfExponentialsOperator::SumOfExponentialsOperator(double alpha, double h, int
 
 void SumOfExponentialsOperator::reset() {
   history_.fill(0.0);
+  head_ = 0;
   std::fill(states_.begin(), states_.end(), 0.0);
 }
 
 double SumOfExponentialsOperator::step(double g_k) {
-  for (int j = kSoeDirectTerms; j > 0; --j) history_[j] = history_[j - 1];
-  history_[0] = g_k;
+  // The last L0 + 1 samples live in a ring (no shifting: a shifted array read back as packets
+  // stalls on store forwarding, which was a third of this function's time).
+  head_ = (head_ + 1) & kSoeRingMask;
+  history_[head_] = g_k;
   double direct = 0.0;
-  for (int j = 0; j < kSoeDirectTerms; ++j) direct += weights_[j] * history_[j];
+  for (int j = 0; j < kSoeDirectTerms; ++j) {
+    direct += weights_[j] * history_[(head_ - j) & kSoeRingMask];
+  }
   // S_i <- r_i S_i + g_{k-L0}; tail = sum_i c_i S_i. The node arrays are padded to a multiple
   // of 4 with r = c = 0; four partial sums let the compiler use packed arithmetic.
-  const double g_old = history_[kSoeDirectTerms];
+  const double g_old = history_[(head_ - kSoeDirectTerms) & kSoeRingMask];
   const std::size_t n = rates_.size();
   double* st = states_.data();
   const double* r = rates_.data();

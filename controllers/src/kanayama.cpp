@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "plant/kinematics.hpp"
+#include "plant/trig.hpp"
 
 namespace controllers {
 
@@ -14,7 +15,8 @@ double wrap_angle(double a) {
 }
 
 PostureError posture_error(const plant::BaseReferenceSample& ref, double x, double y, double phi) {
-  const double c = std::cos(phi), s = std::sin(phi);
+  double s, c;
+  plant::sin_cos(phi, &s, &c);
   const double dx = ref.p.x() - x, dy = ref.p.y() - y;
   PostureError e;
   e.e_x = c * dx + s * dy;

@@ -4,6 +4,7 @@
 
 #include "plant/dynamics.hpp"
 #include "plant/kinematics.hpp"
+#include "plant/trig.hpp"
 
 namespace plant {
 
@@ -80,7 +81,8 @@ void environment_forces(const Model& model, Data& data, const Environment& env, 
     const BaseParams& b = model.base();
     if (env.has_wind) {
       const Eigen::Vector2d tw = base_twist(model, eta(0), eta(1));
-      const double c = std::cos(q(2)), s = std::sin(q(2));
+      double s, c;
+      sin_cos(q(2), &s, &c);
       // Velocity of the centre of pressure (world, horizontal).
       const Eigen::Vector3d& cp = b.centre_of_pressure;
       const Eigen::Vector2d v_cp_B(tw(0) - tw(1) * cp.y(), tw(1) * cp.x());

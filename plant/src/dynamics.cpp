@@ -8,13 +8,21 @@
 #include "plant/dynamics.hpp"
 
 #include <cmath>
+#include <limits>
 #include <utility>
 
 #include "plant/kinematics.hpp"
+#include "plant/trig.hpp"
+#include "small_vec.hpp"
 
 namespace plant {
 namespace {
 
+using detail::column;
+using detail::Sym3;
+using detail::sym3;
+using detail::V3;
+using detail::v3;
 using Vec3 = Eigen::Vector3d;
 using Mat3 = Eigen::Matrix3d;
 using Jac = Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kMaxV>;
@@ -44,19 +52,18 @@ void base_point_jacobian(const BaseRates& br, const Vec3& p, Jac& Jv) {
 // that centre (B axes). Used to build composite (subtree) inertias.
 struct Composite {  // deliberately not zero-initialised: every use assigns all fields
   double m;
-  Vec3 c;
-  Mat3 I;
+  V3 c;
+  Sym3 I;
 };
 
 // Adds body b into composite a (both about their own centres of mass).
 inline void merge(Composite& a, const Composite& b) {
   const double m = a.m + b.m;
-  const Vec3 c = (a.m * a.c + b.m * b.c) / m;
+  const V3 c = (1.0 / m) * (a.m * a.c + b.m * b.c);
   // Both parallel-axis terms at once: m_a r_a r_a' + m_b r_b r_b' with m_a r_a = -m_b r_b,
   // so the sum is mu d d' (mu = m_a m_b / m, d = c_b - c_a), and likewise for |r|^2.
-  const Vec3 d = b.c - a.c;
   const double mu = a.m * b.m / m;
-  a.I += b.I + mu * (d.squaredNorm() * Mat3::Identity() - d * d.transpose());
+  a.I = a.I + b.I + parallel_axis(mu, b.c - a.c);
   a.c = c;
   a.m = m;
 }
@@ -72,19 +79,19 @@ void mass_matrix_from_kinematics(const Model& model, Data& data) {
   MatV& Mbar = data.Mbar;
   Mbar.setZero(nv, nv);
   std::array<Composite, kMaxArmLinks + 1> sub;  // sub[k]: links k..n-1 (0-based)
-  std::array<Vec3, kMaxArmLinks> f, nn;
+  std::array<V3, kMaxArmLinks> f, nn, z, o;
   for (int k = n - 1; k >= 0; --k) {
-    Composite body{model.link(k).mass, data.com[k], data.inertia_B[k]};
+    Composite body{model.link(k).mass, v3(data.com[k]), sym3(data.inertia_B[k])};
     if (k + 1 < n) merge(body, sub[k + 1]);
     sub[k] = body;
   }
   for (int k = 0; k < n; ++k) {
-    const Vec3 zk = data.R[k].col(2);
-    f[k] = sub[k].m * zk.cross(sub[k].c - data.o[k]);
-    nn[k] = sub[k].I * zk;
+    z[k] = column(data.R[k], 2);
+    o[k] = v3(data.o[k]);
+    f[k] = sub[k].m * cross(z[k], sub[k].c - o[k]);
+    nn[k] = sub[k].I * z[k];
     for (int j = 0; j <= k; ++j) {
-      const Vec3 zj = data.R[j].col(2);
-      const double e = zj.dot(nn[k] + (sub[k].c - data.o[j]).cross(f[k]));
+      const double e = dot(z[j], nn[k] + cross(sub[k].c - o[j], f[k]));
       Mbar(va + j, va + k) = e;
       Mbar(va + k, va + j) = e;
     }
@@ -94,19 +101,19 @@ void mass_matrix_from_kinematics(const Model& model, Data& data) {
   const BaseRates br = base_rates(model);
   // Whole robot as one composite: chassis and two wheels (constant, cached in Data; wheel
   // spin handled separately) and the arm.
-  Composite all{data.base_mass, data.base_com, data.base_inertia};
+  Composite all{data.base_mass, v3(data.base_com), sym3(data.base_inertia)};
   if (n > 0) merge(all, sub[0]);
   // Twist block [v, w]: M_vv = m, M_vw = -m c_y, M_ww = I_zz + m (c_x^2 + c_y^2).
-  const double Mvv = all.m, Mvw = -all.m * all.c.y();
-  const double Mww = all.I(2, 2) + all.m * (all.c.x() * all.c.x() + all.c.y() * all.c.y());
+  const double Mvv = all.m, Mvw = -all.m * all.c.y;
+  const double Mww = all.I.zz + all.m * (all.c.x * all.c.x + all.c.y * all.c.y);
   const double kv = br.kv, kw = br.kw;
   Mbar(0, 0) = kv * kv * Mvv + 2 * kv * kw * Mvw + kw * kw * Mww + b.wheel_spin_inertia;
   Mbar(1, 1) = kv * kv * Mvv - 2 * kv * kw * Mvw + kw * kw * Mww + b.wheel_spin_inertia;
   Mbar(0, 1) = Mbar(1, 0) = kv * kv * Mvv - kw * kw * Mww;
   // Base-arm coupling: wrench of subtree k for unit joint k motion, seen by the base twist.
   for (int k = 0; k < n; ++k) {
-    const double Mv = f[k].x();
-    const double Mw = (nn[k] + sub[k].c.cross(f[k])).z();
+    const double Mv = f[k].x;
+    const double Mw = (nn[k] + cross(sub[k].c, f[k])).z;
     Mbar(0, va + k) = Mbar(va + k, 0) = kv * Mv + kw * Mw;
     Mbar(1, va + k) = Mbar(va + k, 1) = kv * Mv - kw * Mw;
   }
@@ -131,62 +138,66 @@ void rnea_from_kinematics(const Model& model, const Data& data, const VecV& eta,
     vd = br.kv * (acc(0) + acc(1));
     wd = br.kw * (acc(0) - acc(1));
   }
-  const Vec3 a0(vd, v * w, g);
+  const V3 a0{vd, v * w, g};
   // Acceleration of a point p fixed in B: a0 + alpha x p + omega x (omega x p).
-  auto point_acc = [&](const Vec3& p) -> Vec3 {
-    return Vec3(a0.x() - wd * p.y() - w * w * p.x(), a0.y() + wd * p.x() - w * w * p.y(), a0.z());
+  auto point_acc = [&](const V3& p) -> V3 {
+    return {a0.x - wd * p.y - w * w * p.x, a0.y + wd * p.x - w * w * p.y, a0.z};
   };
   // Only the forward force F_x and the yaw moment N_z about the base origin reach the wheels.
   double Fx = 0.0, Nz = 0.0, spin[2] = {0.0, 0.0};
   if (!model.fixed_base()) {
     const BaseParams& b = model.base();
     // Chassis at (c, 0, 0): F = m a(pc), N_z = I_c w_dot + c F_y.
-    const Vec3 Fc = b.chassis_mass * point_acc(Vec3(b.com_offset, 0.0, 0.0));
-    Fx += Fc.x();
-    Nz += b.chassis_yaw_inertia * wd + b.com_offset * Fc.y();
+    const V3 Fc = b.chassis_mass * point_acc(V3{b.com_offset, 0.0, 0.0});
+    Fx += Fc.x;
+    Nz += b.chassis_yaw_inertia * wd + b.com_offset * Fc.y;
     // Wheels at (0, -+b, 0) spinning at theta_dot about y_B: with I_w = diag(I_m, I_s, I_m),
     // N_w = I_w a_w + w_w x I_w w_w = (-I_s theta_dot w, I_s theta_ddot, I_m w_dot).
     for (int k = 0; k < 2; ++k) {
       const double py = k == 0 ? -b.half_track : b.half_track;
-      const Vec3 Fw = b.wheel_mass * point_acc(Vec3(0.0, py, 0.0));
+      const V3 Fw = b.wheel_mass * point_acc(V3{0.0, py, 0.0});
       spin[k] = b.wheel_spin_inertia * acc(k);
-      Fx += Fw.x();
-      Nz += b.motor_inertia * wd - py * Fw.x();
+      Fx += Fw.x;
+      Nz += b.motor_inertia * wd - py * Fw.x;
     }
   }
   if (n > 0) {
     // Forward pass: angular velocity/acceleration and CoM accelerations of every link.
-    std::array<Vec3, kMaxArmLinks> F, N;
-    Vec3 om(0.0, 0.0, w), dom(0.0, 0.0, wd), a = point_acc(data.o[0]);
+    std::array<V3, kMaxArmLinks> F, N, c, z;
+    std::array<V3, kMaxArmLinks + 1> o;
+    o[0] = v3(data.o[0]);
+    V3 om{0.0, 0.0, w}, dom{0.0, 0.0, wd}, a = point_acc(o[0]);
     for (int i = 0; i < n; ++i) {
-      const Vec3 z = data.R[i].col(2);
+      z[i] = column(data.R[i], 2);
+      o[i + 1] = v3(data.o[i + 1]);
+      c[i] = v3(data.com[i]);
       const double qd = eta(va + i);
       if (kAccel) {
-        dom += acc(va + i) * z + qd * om.cross(z);
+        dom += acc(va + i) * z[i] + qd * cross(om, z[i]);
       } else {
-        dom += qd * om.cross(z);
+        dom += qd * cross(om, z[i]);
       }
-      om += qd * z;
+      om += qd * z[i];
       // omega x (omega x r) = omega (omega . r) - r |omega|^2 (fewer operations than two cross
       // products).
-      const double om2 = om.squaredNorm();
-      const Vec3 r = data.o[i + 1] - data.o[i];
-      a += dom.cross(r) + om * om.dot(r) - r * om2;
-      const Vec3 rc = data.com[i] - data.o[i + 1];
-      const Vec3 ac = a + dom.cross(rc) + om * om.dot(rc) - rc * om2;
-      const Mat3& I = data.inertia_B[i];
+      const double om2 = dot(om, om);
+      const V3 r = o[i + 1] - o[i];
+      a = a + cross(dom, r) + dot(om, r) * om - om2 * r;
+      const V3 rc = c[i] - o[i + 1];
+      const V3 ac = a + cross(dom, rc) + dot(om, rc) * om - om2 * rc;
+      const Sym3 I = sym3(data.inertia_B[i]);
       F[i] = model.link(i).mass * ac;
-      N[i] = I * dom + om.cross(I * om);
+      N[i] = I * dom + cross(om, I * om);
     }
     // Backward pass: wrench of links i..n about joint i's origin o[i].
-    Vec3 f = Vec3::Zero(), nn = Vec3::Zero();
+    V3 f{0.0, 0.0, 0.0}, nn{0.0, 0.0, 0.0};
     for (int i = n - 1; i >= 0; --i) {
-      nn += N[i] + (data.com[i] - data.o[i]).cross(F[i]) + (data.o[i + 1] - data.o[i]).cross(f);
+      nn = nn + N[i] + cross(c[i] - o[i], F[i]) + cross(o[i + 1] - o[i], f);
       f += F[i];
-      out(va + i) = nn.dot(data.R[i].col(2));
+      out(va + i) = dot(nn, z[i]);
     }
-    Fx += f.x();
-    Nz += nn.z() + data.o[0].x() * f.y() - data.o[0].y() * f.x();
+    Fx += f.x;
+    Nz += nn.z + o[0].x * f.y - o[0].y * f.x;
   }
   if (!model.fixed_base()) {
     out(0) = br.kv * Fx + br.kw * Nz + spin[0];
@@ -194,49 +205,61 @@ void rnea_from_kinematics(const Model& model, const Data& data, const VecV& eta,
   }
 }
 
-// Solves A x = b for a small symmetric positive definite A: L (lower triangle, column-major,
-// leading dimension N) receives the Cholesky factor of A, b is overwritten by x. Plain loops
-// over a compile-time size, which the compiler unrolls: at nv <= 10 this is several times faster
-// than a generic blocked factorisation (or the same loops with a run-time size), and it never
-// allocates. The operation order is the textbook one, the same for every N.
+// Solves A x = b for a small symmetric positive definite A by A = L D L' (L unit lower
+// triangular): F (column-major, leading dimension N) receives L below its diagonal and D on it,
+// b is overwritten by x. Plain loops over a compile-time size, which the compiler unrolls: at
+// nv <= 10 this is several times faster than a generic blocked factorisation (or the same loops
+// with a run-time size), and it never allocates. The work happens in local arrays (registers
+// once unrolled); the square-root-free form and the substitutions by reciprocal pivots leave one
+// chain of N divisions where the Cholesky form had N square roots and 3N divisions in series
+// (those latencies were a fifth of the forward-dynamics time). A pivot that is not positive
+// (Mbar not positive definite, or NaN) becomes NaN, which propagates to the result and is
+// reported by the rollout.
 template <int N>
-void cholesky_solve(const double* A, double* L, double* b) {
+void ldlt_solve(const double* A, double* F, double* b) {
+  double l[N * N], d[N], inv[N], x[N];  // l[j * N + i]: L(i, j), i > j
   for (int j = 0; j < N; ++j) {
-    double d = A[j * N + j];
-    for (int k = 0; k < j; ++k) d -= L[k * N + j] * L[k * N + j];
-    d = std::sqrt(d);  // a NaN here propagates to the result and is reported by the rollout
-    L[j * N + j] = d;
-    const double inv = 1.0 / d;
+    double dj = A[j * N + j];
+    for (int k = 0; k < j; ++k) dj -= l[k * N + j] * l[k * N + j] * d[k];
+    if (!(dj > 0.0)) dj = std::numeric_limits<double>::quiet_NaN();
+    d[j] = dj;
+    inv[j] = 1.0 / dj;
     for (int i = j + 1; i < N; ++i) {
       double s = A[j * N + i];
-      for (int k = 0; k < j; ++k) s -= L[k * N + i] * L[k * N + j];
-      L[j * N + i] = s * inv;
+      for (int k = 0; k < j; ++k) s -= l[k * N + i] * l[k * N + j] * d[k];
+      l[j * N + i] = s * inv[j];
     }
   }
   for (int i = 0; i < N; ++i) {  // L y = b
     double s = b[i];
-    for (int k = 0; k < i; ++k) s -= L[k * N + i] * b[k];
-    b[i] = s / L[i * N + i];
+    for (int k = 0; k < i; ++k) s -= l[k * N + i] * x[k];
+    x[i] = s;
   }
-  for (int i = N - 1; i >= 0; --i) {  // L' x = y
-    double s = b[i];
-    for (int k = i + 1; k < N; ++k) s -= L[i * N + k] * b[k];
-    b[i] = s / L[i * N + i];
+  for (int i = 0; i < N; ++i) x[i] *= inv[i];  // D z = y
+  for (int i = N - 1; i >= 0; --i) {           // L' x = z
+    double s = x[i];
+    for (int k = i + 1; k < N; ++k) s -= l[i * N + k] * x[k];
+    x[i] = s;
+  }
+  for (int i = 0; i < N; ++i) b[i] = x[i];
+  for (int j = 0; j < N; ++j) {
+    F[j * N + j] = d[j];
+    for (int i = j + 1; i < N; ++i) F[j * N + i] = l[j * N + i];
   }
 }
 
 template <int... Ns>
-void cholesky_solve_dispatch(int n, const double* A, double* L, double* b,
-                             std::integer_sequence<int, Ns...>) {
-  ((n == Ns + 1 ? (cholesky_solve<Ns + 1>(A, L, b), true) : false) || ...);
+void ldlt_solve_dispatch(int n, const double* A, double* F, double* b,
+                         std::integer_sequence<int, Ns...>) {
+  ((n == Ns + 1 ? (ldlt_solve<Ns + 1>(A, F, b), true) : false) || ...);
 }
 
-// M_factor receives the factor of Mbar; b is overwritten by Mbar^-1 b.
-void cholesky_solve(const MatV& Mbar, MatV& M_factor, VecV& b) {
+// M_factor receives the L D L' factor of Mbar; b is overwritten by Mbar^-1 b.
+void ldlt_solve(const MatV& Mbar, MatV& M_factor, VecV& b) {
   const int n = static_cast<int>(Mbar.rows());
   M_factor.resize(n, n);
-  cholesky_solve_dispatch(n, Mbar.data(), M_factor.data(), b.data(),
-                          std::make_integer_sequence<int, kMaxV>{});
+  ldlt_solve_dispatch(n, Mbar.data(), M_factor.data(), b.data(),
+                      std::make_integer_sequence<int, kMaxV>{});
 }
 
 }  // namespace
@@ -297,7 +320,7 @@ const VecV& forward_dynamics(const Model& model, Data& data, const VecQ& q, cons
   friction_torques(model, eta, data.tau_friction);
   if (&tau_external != &data.tau_external) data.tau_external = tau_external;
   data.eta_dot = data.tau_applied - data.tau_friction + data.tau_external - data.h;
-  cholesky_solve(data.Mbar, data.M_factor, data.eta_dot);
+  ldlt_solve(data.Mbar, data.M_factor, data.eta_dot);
   return data.eta_dot;
 }
 
@@ -305,13 +328,15 @@ void base_point_force(const Model& model, const VecQ& q, const Vec3& point_B,
                       const Vec3& force_world, VecV& Q) {
   Q.setZero(model.nv());
   if (model.fixed_base()) return;
-  const double c = std::cos(q(2)), s = std::sin(q(2));
-  const Vec3 F(c * force_world.x() + s * force_world.y(),
-               -s * force_world.x() + c * force_world.y(), force_world.z());
-  Jac Jv(3, model.nv());
-  Jv.setZero();
-  base_point_jacobian(base_rates(model), point_B, Jv);
-  Q.noalias() = Jv.transpose() * F;
+  double s, c;
+  sin_cos(q(2), &s, &c);
+  // Force in B; Q = Jv' F with the columns of base_point_jacobian(): kv x +- kw z x p.
+  const double Fx = c * force_world.x() + s * force_world.y();
+  const double Fy = -s * force_world.x() + c * force_world.y();
+  const BaseRates br = base_rates(model);
+  const double moment = point_B.x() * Fy - point_B.y() * Fx;  // (z x p) . F
+  Q(0) = br.kv * Fx + br.kw * moment;
+  Q(1) = br.kv * Fx - br.kw * moment;
 }
 
 void end_effector_force(const Model& model, Data& data, const VecQ& q, const Vec3& force_world,

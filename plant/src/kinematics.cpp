@@ -6,6 +6,8 @@
 #include <string>
 
 #include "kinematics_impl.hpp"
+#include "plant/trig.hpp"
+#include "small_vec.hpp"
 
 namespace plant {
 
@@ -27,8 +29,15 @@ void arm_kinematics(const Model& model, Data& data, const VecQ& q) {
     const Eigen::Matrix3d& I = l.inertia;
     const Eigen::Matrix3d& R = data.R[i + 1];
     if (I(0, 1) == 0.0 && I(0, 2) == 0.0 && I(1, 2) == 0.0) {
-      // Principal axes along the link frame (slender rods, boxes): R diag(d) R', one product.
-      data.inertia_B[i].noalias() = (R * I.diagonal().asDiagonal()) * R.transpose();
+      // Principal axes along the link frame (slender rods, boxes): R diag(d) R', six entries.
+      const detail::Sym3 S = detail::rotate_diagonal(R, I.diagonal());
+      Eigen::Matrix3d& out = data.inertia_B[i];
+      out(0, 0) = S.xx;
+      out(1, 1) = S.yy;
+      out(2, 2) = S.zz;
+      out(0, 1) = out(1, 0) = S.xy;
+      out(0, 2) = out(2, 0) = S.xz;
+      out(1, 2) = out(2, 1) = S.yz;
     } else {
       data.inertia_B[i] = R * I * R.transpose();
     }
@@ -148,8 +157,10 @@ void coordinate_rates(const Model& model, const VecQ& q, const VecV& eta, VecQ& 
   if (!model.fixed_base()) {
     const double r = model.base().wheel_radius, b = model.base().half_track;
     const double v = 0.5 * r * (eta(0) + eta(1));
-    q_dot(0) = v * std::cos(q(2));
-    q_dot(1) = v * std::sin(q(2));
+    double s, c;
+    sin_cos(q(2), &s, &c);
+    q_dot(0) = v * c;
+    q_dot(1) = v * s;
     q_dot(2) = 0.5 * r * (eta(0) - eta(1)) / b;
     q_dot(3) = eta(0);
     q_dot(4) = eta(1);

@@ -4,8 +4,10 @@
 
 #include <Eigen/Core>
 #include <cmath>
+#include <type_traits>
 
 #include "plant/model.hpp"
+#include "plant/trig.hpp"
 
 namespace plant::detail {
 
@@ -30,7 +32,13 @@ void arm_frames(const Model& model, const S* q_arm, Mat3<S>* R, Vec3<S>* o) {
   for (int i = 0; i < model.num_links(); ++i) {
     const DhLink& l = model.link(i);
     const S th = q_arm[i] + S(l.theta_offset);
-    const S ct = cos(th), st = sin(th);
+    S ct, st;
+    if constexpr (std::is_same_v<S, double>) {
+      sin_cos(th, &st, &ct);
+    } else {
+      ct = cos(th);
+      st = sin(th);
+    }
     const Vec3<S> x = R[i].col(0) * ct + R[i].col(1) * st;  // first column of R Rz
     const Vec3<S> y = R[i].col(1) * ct - R[i].col(0) * st;  // second column of R Rz
     const Vec3<S> z = R[i].col(2);

@@ -206,11 +206,14 @@ class SumOfExponentialsOperator {
   double scale_;  // h^-alpha
   int horizon_;
   int num_nodes_ = 0;
-  std::array<double, kSoeDirectTerms> weights_{};      // w_0 .. w_{L0-1}
-  std::array<double, kSoeDirectTerms + 1> history_{};  // g_k .. g_{k-L0}
-  std::vector<double> rates_;                          // r_i (padded to a multiple of 4)
-  std::vector<double> coeffs_;                         // c_i
-  std::vector<double> states_;                         // S_i
+  std::array<double, kSoeDirectTerms> weights_{};  // w_0 .. w_{L0-1}
+  static constexpr int kSoeRingMask = 15;          // ring of 16 >= L0 + 1 samples
+  static_assert(kSoeDirectTerms + 1 <= kSoeRingMask + 1);
+  std::array<double, kSoeRingMask + 1> history_{};  // g_k at head_, g_{k-j} at head_ - j
+  int head_ = 0;
+  std::vector<double> rates_;   // r_i (padded to a multiple of 4)
+  std::vector<double> coeffs_;  // c_i
+  std::vector<double> states_;  // S_i
 };
 
 /// The value type a controller holds: D^alpha f of a sampled signal, by either method, with the

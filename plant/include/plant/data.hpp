@@ -38,7 +38,8 @@ struct Data {
   VecV tau_applied;   ///< Saturated actuator torques of the last call (nv), N m.
   VecV tau_external;  ///< Generalised external forces of the last call (nv), N m.
   VecV eta_dot;       ///< Last forward-dynamics result (nv).
-  MatV M_factor;      ///< Cholesky factor of Mbar from the last forward-dynamics call.
+  MatV M_factor;      ///< Mbar = L D L' of the last forward-dynamics call: D on the diagonal,
+                      ///< the unit lower triangular L below it (the upper part is not set).
 
   // --- Integrator stages (RK4). ---
   std::array<VecQ, 4> kq;

@@ -1,0 +1,82 @@
+// Private: 3-vectors and symmetric 3x3 matrices as plain scalars, for the inner loops of the
+// recursive dynamics (dynamics.cpp).
+//
+// Why not Eigen::Vector3d there: at size 3 Eigen (and GCC's vectoriser) mix 8-byte and 16-byte
+// accesses to the same temporaries, e.g. a cross product written as three scalars and read back
+// as one packet plus one scalar. The 16-byte load of two values just stored separately cannot be
+// forwarded from the store buffer and stalls for about a dozen cycles; the profile of the RK4
+// step showed those stalls as the hottest instructions of the mass matrix and of the
+// Newton-Euler pass. With plain structs the compiler keeps every component in a register.
+// Same arithmetic, same operation order as the Eigen expressions they replace.
+#pragma once
+
+#include <Eigen/Core>
+
+namespace plant::detail {
+
+struct V3 {
+  double x, y, z;
+};
+
+inline V3 v3(const Eigen::Vector3d& v) {
+  return {v.x(), v.y(), v.z()};
+}
+inline V3 column(const Eigen::Matrix3d& R, int j) {
+  return {R(0, j), R(1, j), R(2, j)};
+}
+inline Eigen::Vector3d eigen(const V3& v) {
+  return {v.x, v.y, v.z};
+}
+
+inline V3 operator+(const V3& a, const V3& b) {
+  return {a.x + b.x, a.y + b.y, a.z + b.z};
+}
+inline V3 operator-(const V3& a, const V3& b) {
+  return {a.x - b.x, a.y - b.y, a.z - b.z};
+}
+inline V3 operator*(double s, const V3& a) {
+  return {s * a.x, s * a.y, s * a.z};
+}
+inline V3& operator+=(V3& a, const V3& b) {
+  return a = a + b;
+}
+inline double dot(const V3& a, const V3& b) {
+  return a.x * b.x + a.y * b.y + a.z * b.z;
+}
+inline V3 cross(const V3& a, const V3& b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+
+/// Symmetric 3x3 matrix (inertia tensors), six stored entries.
+struct Sym3 {
+  double xx, yy, zz, xy, xz, yz;
+};
+
+inline Sym3 sym3(const Eigen::Matrix3d& I) {
+  return {I(0, 0), I(1, 1), I(2, 2), I(0, 1), I(0, 2), I(1, 2)};
+}
+inline V3 operator*(const Sym3& I, const V3& v) {
+  return {I.xx * v.x + I.xy * v.y + I.xz * v.z, I.xy * v.x + I.yy * v.y + I.yz * v.z,
+          I.xz * v.x + I.yz * v.y + I.zz * v.z};
+}
+inline Sym3 operator+(const Sym3& a, const Sym3& b) {
+  return {a.xx + b.xx, a.yy + b.yy, a.zz + b.zz, a.xy + b.xy, a.xz + b.xz, a.yz + b.yz};
+}
+/// m (|r|^2 1 - r r'): the parallel-axis term of a mass m at offset r.
+inline Sym3 parallel_axis(double m, const V3& r) {
+  return {m * (r.y * r.y + r.z * r.z),
+          m * (r.x * r.x + r.z * r.z),
+          m * (r.x * r.x + r.y * r.y),
+          -m * r.x * r.y,
+          -m * r.x * r.z,
+          -m * r.y * r.z};
+}
+/// R diag(d) R' for a rotation R and principal moments d.
+inline Sym3 rotate_diagonal(const Eigen::Matrix3d& R, const Eigen::Vector3d& d) {
+  auto e = [&](int a, int b) {
+    return R(a, 0) * R(b, 0) * d.x() + R(a, 1) * R(b, 1) * d.y() + R(a, 2) * R(b, 2) * d.z();
+  };
+  return {e(0, 0), e(1, 1), e(2, 2), e(0, 1), e(0, 2), e(1, 2)};
+}
+
+}  // namespace plant::detail
