@@ -102,7 +102,7 @@ void environment_forces(const Model& model, Data& data, const Environment& env, 
       const double normal = 0.5 * model.total_mass() * model.gravity();
       for (int k = 0; k < 2; ++k) {
         Q(k) -= surf.rolling_resistance * normal * b.wheel_radius *
-                    std::tanh(eta(k) / env.surface.smoothing_velocity) +
+                    tanh_fast(eta(k) / env.surface.smoothing_velocity) +
                 surf.viscous * eta(k);
       }
     }

@@ -293,7 +293,7 @@ void friction_torques(const Model& model, const VecV& eta, VecV& tau_f) {
   tau_f.resize(model.nv());
   for (int i = 0; i < model.nv(); ++i) {
     const Friction& f = model.friction(i);
-    tau_f(i) = f.coulomb * std::tanh(eta(i) / f.smoothing_velocity) + f.viscous * eta(i);
+    tau_f(i) = f.coulomb * tanh_fast(eta(i) / f.smoothing_velocity) + f.viscous * eta(i);
   }
 }
 

@@ -29,16 +29,22 @@ void arm_frames(const Model& model, const S* q_arm, Mat3<S>* R, Vec3<S>* o) {
   using std::sin;
   R[0] = model.mount().linear().template cast<S>();
   o[0] = model.mount().translation().template cast<S>();
+  // Every joint's sine and cosine first: they are independent, so the processor overlaps their
+  // evaluation instead of waiting for each inside the chain product.
+  S cth[kMaxArmLinks], sth[kMaxArmLinks];
+  for (int i = 0; i < model.num_links(); ++i) {
+    const S th = q_arm[i] + S(model.link(i).theta_offset);
+    if constexpr (std::is_same_v<S, double>) {
+      sin_cos(th, &sth[i], &cth[i]);
+    } else {
+      cth[i] = cos(th);
+      sth[i] = sin(th);
+    }
+  }
   for (int i = 0; i < model.num_links(); ++i) {
     const DhLink& l = model.link(i);
-    const S th = q_arm[i] + S(l.theta_offset);
-    S ct, st;
-    if constexpr (std::is_same_v<S, double>) {
-      sin_cos(th, &st, &ct);
-    } else {
-      ct = cos(th);
-      st = sin(th);
-    }
+    const S& ct = cth[i];
+    const S& st = sth[i];
     const Vec3<S> x = R[i].col(0) * ct + R[i].col(1) * st;  // first column of R Rz
     const Vec3<S> y = R[i].col(1) * ct - R[i].col(0) * st;  // second column of R Rz
     const Vec3<S> z = R[i].col(2);

@@ -97,4 +97,21 @@ TEST(SinCos, PythagoreanIdentity) {
   }
 }
 
+TEST(TanhFast, WithinTwoUlpOfLibm) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-30.0, 30.0);
+  double worst = 0.0;
+  auto check = [&](double x) { worst = std::max(worst, ulps(plant::tanh_fast(x), std::tanh(x))); };
+  for (int i = 0; i < 1'000'000; ++i) check(u(rng));
+  for (double x = 0.55; x < 0.7; x += 1e-5) check(x), check(-x);  // across the switch at 0.625
+  for (double x = 1e-300; x < 0.7; x *= 1.1) check(x), check(-x);
+  for (double x = 21.9; x < 22.1; x += 1e-4) check(x);
+  EXPECT_LE(worst, 2.0);
+  EXPECT_EQ(plant::tanh_fast(0.0), 0.0);
+  EXPECT_EQ(plant::tanh_fast(40.0), 1.0);
+  EXPECT_EQ(plant::tanh_fast(-40.0), -1.0);
+  EXPECT_TRUE(std::isnan(plant::tanh_fast(std::numeric_limits<double>::quiet_NaN())));
+  EXPECT_EQ(plant::tanh_fast(std::numeric_limits<double>::infinity()), 1.0);
+}
+
 }  // namespace

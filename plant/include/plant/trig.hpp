@@ -1,5 +1,5 @@
 // sin and cos of one angle, for the kinematics inner loops (every forward-dynamics evaluation
-// takes one pair per joint and one for the heading).
+// takes one pair per joint and one for the heading), and tanh for the friction model.
 //
 // Why our own: libm's sincos was the largest single cost of an RK4 step after the dynamics
 // themselves (15 % of it), and libm's results may change between C library versions, while the
@@ -60,6 +60,27 @@ inline void sin_cos(double x, double* s, double* c) {
   const double b = (q & 1) ? sr : cr;
   *s = (q & 2) ? -a : a;
   *c = ((q + 1) & 2) ? -b : b;
+}
+
+/// tanh(x), for the smoothed Coulomb friction of every wheel and joint (five calls per
+/// forward-dynamics evaluation), where libm's tanh (through expm1) cost as much as the mass
+/// matrix. |x| < 0.625: x + x z P(z) / Q(z), z = x^2, with the Cephes library's published
+/// rational coefficients; 0.625 <= |x| < 22: (1 - e) / (1 + e) with e = exp(-2 |x|) <= 0.29
+/// (no cancellation; libm's exp is several times cheaper than expm1); from 22 on +-1, as in
+/// libm. Within 2 ulp of libm's tanh (tests/plant/trig_test.cpp).
+inline double tanh_fast(double x) {
+  const double a = std::fabs(x);
+  if (a < 0.625) {
+    const double z = x * x;
+    const double p =
+        (-9.64399179425052238628e-1 * z - 9.92877231001918586564e1) * z - 1.61468768441708447952e3;
+    const double q = ((z + 1.12811678491632931402e2) * z + 2.23548839060100448583e3) * z +
+                     4.84406305325125486048e3;
+    return x + x * z * (p / q);
+  }
+  if (!(a < 22.0)) return a >= 22.0 ? std::copysign(1.0, x) : x;  // x NaN: NaN
+  const double e = std::exp(-2.0 * a);
+  return std::copysign((1.0 - e) / (1.0 + e), x);
 }
 
 }  // namespace plant
