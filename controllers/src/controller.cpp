@@ -1,4 +1,5 @@
 #include "controllers/controller.hpp"
+
 #include "common/validation.hpp"
 
 #include <algorithm>
@@ -11,6 +12,7 @@
 #include "controllers/predictive.hpp"
 #include "plant/dynamics.hpp"
 #include "plant/kinematics.hpp"
+#include "plant/trig.hpp"
 
 namespace controllers {
 namespace {
@@ -30,7 +32,7 @@ double switching(SwitchingFunction f, double s, double phi) {
     case SwitchingFunction::kSat:
       return std::clamp(s / phi, -1.0, 1.0);
     case SwitchingFunction::kTanh:
-      return std::tanh(s / phi);
+      return plant::tanh_fast(s / phi);
   }
   return 0.0;
 }

@@ -58,11 +58,11 @@ struct Composite {  // deliberately not zero-initialised: every use assigns all 
 
 // Adds body b into composite a (both about their own centres of mass).
 inline void merge(Composite& a, const Composite& b) {
-  const double m = a.m + b.m;
-  const V3 c = (1.0 / m) * (a.m * a.c + b.m * b.c);
+  const double m = a.m + b.m, inv_m = 1.0 / m;
+  const V3 c = inv_m * (a.m * a.c + b.m * b.c);
   // Both parallel-axis terms at once: m_a r_a r_a' + m_b r_b r_b' with m_a r_a = -m_b r_b,
   // so the sum is mu d d' (mu = m_a m_b / m, d = c_b - c_a), and likewise for |r|^2.
-  const double mu = a.m * b.m / m;
+  const double mu = a.m * b.m * inv_m;
   a.I = a.I + b.I + parallel_axis(mu, b.c - a.c);
   a.c = c;
   a.m = m;
@@ -217,34 +217,31 @@ void rnea_from_kinematics(const Model& model, const Data& data, const VecV& eta,
 // reported by the rollout.
 template <int N>
 void ldlt_solve(const double* A, double* F, double* b) {
+  // Every value goes to its output when it is computed: a copy loop at the end became 16-byte
+  // moves of values just stored one by one (a store-forwarding stall per pair).
   double l[N * N], d[N], inv[N], x[N];  // l[j * N + i]: L(i, j), i > j
   for (int j = 0; j < N; ++j) {
     double dj = A[j * N + j];
     for (int k = 0; k < j; ++k) dj -= l[k * N + j] * l[k * N + j] * d[k];
     if (!(dj > 0.0)) dj = std::numeric_limits<double>::quiet_NaN();
-    d[j] = dj;
+    F[j * N + j] = d[j] = dj;
     inv[j] = 1.0 / dj;
     for (int i = j + 1; i < N; ++i) {
       double s = A[j * N + i];
       for (int k = 0; k < j; ++k) s -= l[k * N + i] * l[k * N + j] * d[k];
-      l[j * N + i] = s * inv[j];
+      F[j * N + i] = l[j * N + i] = s * inv[j];
     }
   }
-  for (int i = 0; i < N; ++i) {  // L y = b
+  for (int i = 0; i < N; ++i) {  // L y = b, then D z = y
     double s = b[i];
     for (int k = 0; k < i; ++k) s -= l[k * N + i] * x[k];
     x[i] = s;
   }
-  for (int i = 0; i < N; ++i) x[i] *= inv[i];  // D z = y
-  for (int i = N - 1; i >= 0; --i) {           // L' x = z
+  for (int i = 0; i < N; ++i) x[i] *= inv[i];
+  for (int i = N - 1; i >= 0; --i) {  // L' x = z
     double s = x[i];
     for (int k = i + 1; k < N; ++k) s -= l[i * N + k] * x[k];
-    x[i] = s;
-  }
-  for (int i = 0; i < N; ++i) b[i] = x[i];
-  for (int j = 0; j < N; ++j) {
-    F[j * N + j] = d[j];
-    for (int i = j + 1; i < N; ++i) F[j * N + i] = l[j * N + i];
+    b[i] = x[i] = s;
   }
 }
 

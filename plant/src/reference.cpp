@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "plant/kinematics.hpp"
+#include "plant/trig.hpp"
 
 namespace plant {
 namespace {
@@ -49,7 +50,9 @@ BaseReferenceSample BaseReference::sample(double t) const {
     case Kind::kHold:
       break;
     case Kind::kStraight: {
-      const Eigen::Vector2d u(std::cos(heading), std::sin(heading));
+      double sh, ch;
+      sin_cos(heading, &sh, &ch);
+      const Eigen::Vector2d u(ch, sh);
       const double dist = std::min(speed * t, length);
       s.p = start + dist * u;
       if (speed * t < length) s.v = speed * u;
@@ -58,7 +61,9 @@ BaseReferenceSample BaseReference::sample(double t) const {
     case Kind::kCircle: {
       const double w = (counter_clockwise ? 1.0 : -1.0) * speed / radius;
       const double th = heading + w * t;
-      const Eigen::Vector2d e(std::cos(th), std::sin(th)), n(-std::sin(th), std::cos(th));
+      double st, ct;
+      sin_cos(th, &st, &ct);
+      const Eigen::Vector2d e(ct, st), n(-st, ct);
       s.p = start + radius * e;
       s.v = radius * w * n;
       s.a = -radius * w * w * e;
@@ -68,8 +73,9 @@ BaseReferenceSample BaseReference::sample(double t) const {
     case Kind::kFigureEight: {
       // Lemniscate of Gerono: x = A sin(W t), y = A/2 sin(2 W t), W = speed / A.
       const double A = radius, W = speed / radius;
-      const double s1 = std::sin(W * t), c1 = std::cos(W * t);
-      const double s2 = std::sin(2 * W * t), c2 = std::cos(2 * W * t);
+      double s1, c1, s2, c2;
+      sin_cos(W * t, &s1, &c1);
+      sin_cos(2 * W * t, &s2, &c2);
       s.p = start + Eigen::Vector2d(A * s1, 0.5 * A * s2);
       s.v = Eigen::Vector2d(A * W * c1, A * W * c2);
       s.a = Eigen::Vector2d(-A * W * W * s1, -2 * A * W * W * s2);
@@ -110,7 +116,8 @@ void ArmTask::sample(double t, Eigen::Vector3d* p, Eigen::Vector3d* v, Eigen::Ve
   a->setZero();
   if (kind == Kind::kCircle) {
     const double w = 2.0 * M_PI / period;
-    const double c = std::cos(w * t), s = std::sin(w * t);
+    double s, c;
+    sin_cos(w * t, &s, &c);
     // Starts at the circle's +x point and runs counter-clockwise in the x-y plane of {0}.
     *p = centre + radius * Eigen::Vector3d(c, s, 0.0);
     *v = radius * w * Eigen::Vector3d(-s, c, 0.0);

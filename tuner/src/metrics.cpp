@@ -12,6 +12,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "plant/trig.hpp"
+
 namespace tuner {
 namespace {
 
@@ -330,8 +332,8 @@ PathErrors path_errors(std::span<const double> x, std::span<const double> y,
   for (std::size_t k = 0; k < x.size(); ++k) {
     const double dx = x[k] - x_ref[k];
     const double dy = y[k] - y_ref[k];
-    const double c = std::cos(heading_ref[k]);
-    const double s = std::sin(heading_ref[k]);
+    double s, c;
+    plant::sin_cos(heading_ref[k], &s, &c);
     out.along_track[k] = c * dx + s * dy;
     out.lateral[k] = -s * dx + c * dy;
   }
