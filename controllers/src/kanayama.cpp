@@ -28,8 +28,9 @@ PostureError posture_error(const plant::BaseReferenceSample& ref, double x, doub
 Eigen::Vector2d kanayama_command(const KanayamaGains& g, const plant::BaseReferenceSample& ref,
                                  const PostureError& e) {
   const double v_r = ref.speed, w_r = ref.yaw_rate;
-  return {v_r * std::cos(e.e_th) + g.k_x * e.e_x,
-          w_r + v_r * (g.k_y * e.e_y + g.k_th * std::sin(e.e_th))};
+  double s, c;
+  plant::sin_cos(e.e_th, &s, &c);
+  return {v_r * c + g.k_x * e.e_x, w_r + v_r * (g.k_y * e.e_y + g.k_th * s)};
 }
 
 void update_wheel_reference(const plant::Model& model, const KanayamaGains& gains,

@@ -33,7 +33,9 @@ Eigen::Vector2d Wind::velocity(double t) const {
       break;
     }
   }
-  return u * Eigen::Vector2d(std::cos(direction), std::sin(direction));
+  double s, c;
+  sin_cos(direction, &s, &c);
+  return u * Eigen::Vector2d(c, s);
 }
 
 SurfaceMap SurfaceMap::seed_tile_carpet_sand() {

@@ -10,6 +10,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <type_traits>
 
 namespace controllers {
 
@@ -22,7 +23,13 @@ T rbf_gaussian(const U* x, const T* centre, const T& width, std::size_t dim) {
     const T d = T(x[i]) - centre[i];
     r2 += d * d;
   }
-  return exp(-r2 / (T(2) * width * width));
+  const T arg = -r2 / (T(2) * width * width);
+  if constexpr (std::is_same_v<T, double>) {
+    // exp is exactly 0 there; libm reaches that through its slow underflow path (a node far
+    // from the input is common: a tenth of a rollout's exp time went there).
+    if (arg < -746.0) return 0.0;
+  }
+  return exp(arg);
 }
 
 }  // namespace controllers
