@@ -1,12 +1,15 @@
 // Pluggable pair executors (tuner/pair_executor.hpp): an executor that runs the pairs on a
 // second Evaluator built from the same problem (what an MPI worker does), in reverse order and
 // in ranges of mixed sizes, gives bit-identical costs; each pair's result equals an independent
-// tuner::rollout() call with the batch's draws.
+// tuner::rollout() call with the batch's draws; run_pairs' poll runs on the calling thread
+// only and changes no result.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <atomic>
+#include <cstring>
 #include <mutex>
+#include <thread>
 
 #include "short_problem.hpp"
 #include "tuner/evaluator.hpp"
@@ -105,6 +108,54 @@ TEST(PairExecutor, EachPairIsTheIndependentRolloutWithTheBatchDraws) {
     EXPECT_EQ(g.metrics.joint_rmse, r.metrics.joint_rmse);
     EXPECT_EQ(g.metrics.lateral_rmse, r.metrics.lateral_rmse);
     EXPECT_EQ(g.metrics.effort, r.metrics.effort);
+  }
+}
+
+// What tuner::mpi's rank 0 does: its thread runs pairs and answers messages in run_pairs' poll.
+TEST(PairExecutor, PollRunsOnTheCallingThreadAndChangesNoResult) {
+  const TuningProblem problem = short_problem();
+  for (const int threads : {1, 2}) {
+    Evaluator ev(problem, threads);
+    const Eigen::MatrixXd X = candidates(ev, 3);
+    PreparedBatch batch = ev.prepare_batch(X, 5, 9);
+    const size_t pairs = static_cast<size_t>(batch.pairs());
+    std::vector<RolloutResult> plain(pairs), polled(pairs);
+    LocalPairExecutor().execute(ev, X, batch, plain);
+    std::atomic<int> next{0};
+    const std::thread::id caller = std::this_thread::get_id();
+    int polls = 0;
+    std::atomic<bool> elsewhere{false};
+    ev.run_pairs(
+        batch,
+        [&](int* k0, int* k1) {
+          const int k = next.fetch_add(1);
+          if (k >= batch.pairs()) return false;
+          *k0 = k;
+          *k1 = k + 1;
+          return true;
+        },
+        polled,
+        [&] {
+          if (std::this_thread::get_id() == caller)
+            ++polls;
+          else
+            elsewhere = true;
+        });
+    EXPECT_FALSE(elsewhere) << threads << " threads";
+    // The caller ran pairs (the arena keeps its slot), and was polled inside its rollouts too,
+    // not only after each pair.
+    EXPECT_GT(polls, 1) << threads << " threads";
+    if (threads == 1) {
+      EXPECT_GT(polls, 2 * batch.pairs());
+    }
+    for (size_t k = 0; k < pairs; ++k) {
+      EXPECT_EQ(polled[k].reason, plain[k].reason) << "pair " << k;
+      EXPECT_EQ(polled[k].samples, plain[k].samples);
+      EXPECT_EQ(polled[k].stop_time, plain[k].stop_time);
+      EXPECT_EQ(polled[k].message, plain[k].message);
+      EXPECT_EQ(std::memcmp(&polled[k].metrics, &plain[k].metrics, sizeof(Metrics)), 0)
+          << "pair " << k;
+    }
   }
 }
 

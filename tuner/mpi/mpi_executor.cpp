@@ -19,6 +19,8 @@ namespace {
 
 enum Tag : int { kBatch = 1, kWork = 2, kResult = 3, kStop = 4 };
 constexpr int kPrefetch = 2;  // work orders a worker holds: one running, one queued
+// How often rank 0 looks for results while its own rollouts run (Evaluator::run_pairs' poll).
+constexpr auto kPollInterval = std::chrono::microseconds(200);
 
 static_assert(std::is_trivially_copyable_v<Metrics>, "Metrics travels as raw bytes");
 
@@ -165,6 +167,8 @@ class RangeCounter {
     *k1 = std::min(end_, start + size);
     return true;
   }
+  /// Pairs not yet taken (a snapshot when other threads take concurrently).
+  int remaining() const { return std::max(0, end_ - next_.load()); }
 
  private:
   std::atomic<int> next_;
@@ -290,43 +294,39 @@ void RootExecutor::execute(Evaluator& ev, const Eigen::MatrixXd& X, PreparedBatc
           "Isend batch");
 
   RangeCounter counter(0, batch.pairs());
+  // Pairs that every thread of every rank (rank 0's included) could run at once.
+  int slots = 0;
+  for (const int t : impl_->worker_threads) slots += t * batch.unit;
   std::vector<int> outstanding(static_cast<size_t>(ranks), 0);
   int in_flight = 0;
+  // One more order for worker w if it may have one. A queued order is work committed to that
+  // worker: once fewer pairs than `slots` are left, it could keep the worker busy while every
+  // other rank has run out (the end-of-batch tail), so a worker then gets an order only when it
+  // has none (it waits for it one message round trip).
   auto send_order = [&](int w) {
-    std::int64_t order[3] = {seq, 0, 0};
+    int& held = outstanding[static_cast<size_t>(w)];
+    if (held >= kPrefetch || (held > 0 && counter.remaining() < slots)) return false;
     int k0 = 0, k1 = 0;
-    if (!counter.take(batch.unit * impl_->worker_threads[static_cast<size_t>(w)], &k0, &k1)) return;
-    order[1] = k0;
-    order[2] = k1;
+    if (!counter.take(batch.unit * impl_->worker_threads[static_cast<size_t>(w)], &k0, &k1))
+      return false;
+    const std::int64_t order[3] = {seq, k0, k1};
     check(MPI_Send(order, sizeof order, MPI_BYTE, w, kWork, MPI_COMM_WORLD), "Send work");
-    ++outstanding[static_cast<size_t>(w)];
+    ++held;
     ++in_flight;
+    return true;
   };
   for (int round = 0; round < kPrefetch; ++round)
     for (int w = 1; w < ranks; ++w) send_order(w);
 
-  // Rank 0's own threads pull from the same counter, in a thread of their own so this thread
-  // keeps answering the workers.
-  std::exception_ptr local_error;
-  std::thread local([&] {
-    try {
-      ev.run_pairs(
-          batch, [&](int* k0, int* k1) { return counter.take(batch.unit, k0, k1); }, results);
-    } catch (...) {
-      local_error = std::current_exception();
-    }
-  });
-  try {
-    Backoff backoff;
-    while (in_flight > 0) {
+  // Takes every result that has arrived and gives its worker its next order(s); true if any.
+  auto take_results = [&] {
+    bool any = false;
+    for (;;) {
       int flag = 0;
       MPI_Status st;
       check(MPI_Iprobe(MPI_ANY_SOURCE, kResult, MPI_COMM_WORLD, &flag, &st), "Iprobe");
-      if (!flag) {
-        backoff.wait();
-        continue;
-      }
-      backoff.reset();
+      if (!flag) return any;
+      any = true;
       const std::vector<char> buf = receive(st);
       Reader rd(buf);
       const auto got_seq = rd.get<std::int64_t>();
@@ -337,15 +337,45 @@ void RootExecutor::execute(Evaluator& ev, const Eigen::MatrixXd& X, PreparedBatc
       for (std::int64_t k = k0; k < k1; ++k) results[static_cast<size_t>(k)] = get_result(&rd);
       --outstanding[static_cast<size_t>(st.MPI_SOURCE)];
       --in_flight;
-      send_order(st.MPI_SOURCE);
+      while (send_order(st.MPI_SOURCE)) {
+      }
     }
-    wait_polling(&sends);
-  } catch (...) {
-    local.join();
-    throw;
+  };
+
+  // Rank 0's own pairs run on this thread (and the Evaluator's other threads), which answers
+  // the workers from inside its rollouts: run_pairs calls `poll` on this thread only, between
+  // pairs and every few samples; it looks at MPI at most every kPollInterval. No thread is
+  // started for the messages, so nothing wakes up beside the rollouts, and every MPI call stays
+  // on this thread (MPI_THREAD_FUNNELED).
+  std::exception_ptr poll_error;
+  std::atomic<bool> failed{false};
+  auto last_poll = std::chrono::steady_clock::now();
+  auto poll = [&] {
+    if (in_flight == 0 || failed.load(std::memory_order_relaxed)) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_poll < kPollInterval) return;
+    last_poll = now;
+    try {
+      take_results();
+    } catch (...) {
+      poll_error = std::current_exception();
+      failed.store(true);  // rank 0's threads take no more pairs
+    }
+  };
+  ev.run_pairs(
+      batch, [&](int* k0, int* k1) { return !failed.load() && counter.take(batch.unit, k0, k1); },
+      results, poll);
+  if (poll_error) std::rethrow_exception(poll_error);
+
+  // Rank 0's pairs are done: wait for the workers' last results.
+  Backoff backoff;
+  while (in_flight > 0) {
+    if (take_results())
+      backoff.reset();
+    else
+      backoff.wait();
   }
-  local.join();
-  if (local_error) std::rethrow_exception(local_error);
+  wait_polling(&sends);
 }
 
 void serve(const Session& session, Evaluator& ev) {

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <thread>
 
 #include "common/random.hpp"
 #include "tuner/pair_executor.hpp"
@@ -213,12 +214,37 @@ PreparedBatch Evaluator::prepare_batch(const Eigen::MatrixXd& X, std::uint64_t r
   return b;
 }
 
+namespace {
+
+// run_pairs' poll inside a rollout: never abandons it, so the rollout is bit-identical to one
+// without a monitor (tuner/rollout.hpp).
+class PollMonitor final : public RolloutMonitor {
+ public:
+  explicit PollMonitor(const std::function<void()>& poll)
+      : RolloutMonitor(Evaluator::kPollSamples), poll_(poll) {}
+  bool abandon(const Trace& /*trace*/) override {
+    poll_();
+    return false;
+  }
+
+ private:
+  const std::function<void()>& poll_;
+};
+
+}  // namespace
+
 void Evaluator::run_pairs(PreparedBatch& b, const std::function<bool(int*, int*)>& take,
-                          std::span<RolloutResult> out) {
+                          std::span<RolloutResult> out, const std::function<void()>& poll) {
   if (out.size() != static_cast<size_t>(b.pairs()))
     throw std::invalid_argument("run_pairs: expected " + std::to_string(b.pairs()) +
                                 " result slots, got " + std::to_string(out.size()));
+  // The arena runs execute()'s functor on this thread, which then runs tasks of the group in
+  // wait() (the arena reserves its slot for it), so this thread runs pairs too. Were it to run
+  // none, poll would just not be called until run_pairs returns: no result depends on it.
+  const std::thread::id caller = std::this_thread::get_id();
   auto pull = [&] {
+    const bool polls = poll && std::this_thread::get_id() == caller;
+    PollMonitor monitor(poll);
     int k0 = 0, k1 = 0;
     while (take(&k0, &k1)) {
       for (int k = k0; k < k1; ++k) {
@@ -226,9 +252,10 @@ void Evaluator::run_pairs(PreparedBatch& b, const std::function<bool(int*, int*)
                      s = static_cast<size_t>(k % b.scenarios);
         if (b.fitted)
           std::call_once(b.fitted[i], [&] { b.params[i] = fit_rbf(b.params[i], nullptr); });
-        out[static_cast<size_t>(k)] =
-            rollout_prepared(impl_->true_plants[s], *controller_, b.params[i], b.draws[s],
-                             impl_->reference, problem_->simulation, nullptr);
+        out[static_cast<size_t>(k)] = rollout_prepared(
+            impl_->true_plants[s], *controller_, b.params[i], b.draws[s], impl_->reference,
+            problem_->simulation, nullptr, polls ? &monitor : nullptr);
+        if (polls) poll();
       }
     }
   };

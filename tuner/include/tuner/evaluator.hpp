@@ -149,8 +149,15 @@ class Evaluator {
   /// until it returns false and runs pairs k0 <= k < k1 into out[k] (out.size() =
   /// batch.pairs()). `take` is called concurrently and must be thread-safe; the ranges it hands
   /// out must be disjoint. Called by executors, from one thread at a time.
+  /// poll (optional): called by the calling thread alone, which is one of the threads that run
+  /// pairs: after each of its pairs and every kPollSamples recorded samples inside its
+  /// rollouts (a RolloutMonitor that never abandons, so every result is unchanged). For an
+  /// executor whose calling thread has other work besides rollouts (tuner::mpi: answering the
+  /// other ranks) and must not start a thread for it. The other threads never call it.
   void run_pairs(PreparedBatch& batch, const std::function<bool(int*, int*)>& take,
-                 std::span<RolloutResult> out);
+                 std::span<RolloutResult> out, const std::function<void()>& poll = {});
+  /// Recorded samples between two calls of run_pairs' poll inside a rollout.
+  static constexpr int kPollSamples = 16;
   /// Replaces where pairs run (default: a LocalPairExecutor). Null restores the default.
   void set_pair_executor(std::shared_ptr<PairExecutor> executor);
   /// Processes that run pairs (1 unless an MPI executor is set).

@@ -12,14 +12,21 @@
 // [k0, k1), 24 bytes), `kPrefetch` per worker up front and one more for each result it
 // returns, so a worker always has its next order queued while rank 0 answers. Ranges come
 // from one counter shared with rank 0's own threads (dynamic load balancing: a rank whose
-// rollouts stopped early asks again sooner). A result message carries its range and the
-// rollout results (252 bytes per pair plus its stop message), stored by pair index: arrival
-// order never changes a number. A worker's range is PreparedBatch::unit x its thread count
-// pairs; kPrefetch = 2.
+// rollouts stopped early asks again sooner). Near the end of a batch (fewer pairs left than
+// all ranks' threads together run at once) a worker gets an order only when it holds none, so
+// no queued order keeps one rank busy while the others have run out. A result message carries
+// its range and the rollout results (252 bytes per pair plus its stop message), stored by pair
+// index: arrival order never changes a number. A worker's range is PreparedBatch::unit x its
+// thread count pairs; kPrefetch = 2.
+//
+// Rank 0's own pairs run on the thread that calls execute() (with the Evaluator's other
+// threads, if any); that thread answers the workers from inside its rollouts (run_pairs' poll:
+// between pairs and every few samples, looking at MPI at most every 200 us). No thread is
+// started for the messages, so nothing wakes up beside the rollouts.
 //
 // Waiting. Every wait polls (MPI_Iprobe / MPI_Test) with a sleep backing off from 50 us to
 // 200 us, instead of Open MPI's blocking waits that spin a core: a rank's idle thread must not
-// take a core from the rollouts of its own threads or of other ranks on the node.
+// take a core from the rollouts of other ranks on the node.
 //
 // A rank that dies. Open MPI's mpirun then terminates every rank (SIGTERM); the job exits
 // non-zero. The last checkpoint (written by rank 0 after every batch) stays valid, and
