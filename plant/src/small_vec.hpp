@@ -7,7 +7,8 @@
 // forwarded from the store buffer and stalls for about a dozen cycles; the profile of the RK4
 // step showed those stalls as the hottest instructions of the mass matrix and of the
 // Newton-Euler pass. With plain structs the compiler keeps every component in a register.
-// Same arithmetic, same operation order as the Eigen expressions they replace.
+// Same formulas as the Eigen expressions they replace; last-bit rounding can differ (the
+// parallel-axis term, for one, sums r_y^2 + r_z^2 instead of subtracting r_x^2 from |r|^2).
 #pragma once
 
 #include <Eigen/Core>
