@@ -8,6 +8,7 @@
 namespace controllers {
 
 double wrap_angle(double a) {
+  if (a > -M_PI && a <= M_PI) return a;  // the usual case, exact and without fmod
   const double two_pi = 2.0 * M_PI;
   a = std::fmod(a + M_PI, two_pi);
   if (a <= 0.0) a += two_pi;

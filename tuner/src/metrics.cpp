@@ -48,6 +48,12 @@ void check_time(std::string_view function, std::span<const double> t) {
     fail(function, os.str());
   }
   if (!std::isfinite(t[0])) fail(function, "t[0] is not finite");
+  // Every metric checks its time axis: one pass without early exits first (the compiler
+  // vectorises it), the search for the first bad sample only when it fails.
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  bool ok = true;
+  for (std::size_t k = 1; k < t.size(); ++k) ok &= (t[k] > t[k - 1]) & (t[k] < kInf);
+  if (ok) return;
   for (std::size_t k = 1; k < t.size(); ++k) {
     // Written so that NaN fails too.
     if (!(t[k] > t[k - 1]) || !std::isfinite(t[k])) {
