@@ -25,7 +25,6 @@ using detail::V3;
 using detail::v3;
 using Vec3 = Eigen::Vector3d;
 using Mat3 = Eigen::Matrix3d;
-using Jac = Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kMaxV>;
 
 struct BaseRates {
   double kv = 0.0, kw = 0.0;  // v = kv (wR + wL), w = kw (wR - wL)
@@ -40,12 +39,13 @@ BaseRates base_rates(const Model& model) {
   return br;
 }
 
-// Linear-velocity Jacobian of a point p fixed in B with respect to (wR, wL): columns
-// kv x + kw z x p and kv x - kw z x p.
-void base_point_jacobian(const BaseRates& br, const Vec3& p, Jac& Jv) {
-  const Vec3 zxp(-p.y(), p.x(), 0.0);
-  Jv.col(0) = br.kv * Vec3::UnitX() + br.kw * zxp;
-  Jv.col(1) = br.kv * Vec3::UnitX() - br.kw * zxp;
+// Generalised wheel forces Q(0), Q(1) = Jv' F of a force F (B axes) at a point p fixed in B:
+// Jv, the linear-velocity Jacobian of p with respect to (wR, wL), has the columns
+// kv x + kw z x p and kv x - kw z x p, so Q = kv F_x +- kw (z x p) . F.
+void base_point_wheel_forces(const BaseRates& br, const Vec3& p, const Vec3& F, VecV& Q) {
+  const double moment = p.x() * F.y() - p.y() * F.x();  // (z x p) . F
+  Q(0) = br.kv * F.x() + br.kw * moment;
+  Q(1) = br.kv * F.x() - br.kw * moment;
 }
 
 // Rigid-body inertia lumped at a point: mass, centre of mass (B) and rotational inertia about
@@ -327,13 +327,9 @@ void base_point_force(const Model& model, const VecQ& q, const Vec3& point_B,
   if (model.fixed_base()) return;
   double s, c;
   sin_cos(q(2), &s, &c);
-  // Force in B; Q = Jv' F with the columns of base_point_jacobian(): kv x +- kw z x p.
-  const double Fx = c * force_world.x() + s * force_world.y();
-  const double Fy = -s * force_world.x() + c * force_world.y();
-  const BaseRates br = base_rates(model);
-  const double moment = point_B.x() * Fy - point_B.y() * Fx;  // (z x p) . F
-  Q(0) = br.kv * Fx + br.kw * moment;
-  Q(1) = br.kv * Fx - br.kw * moment;
+  const Vec3 F(c * force_world.x() + s * force_world.y(),
+               -s * force_world.x() + c * force_world.y(), force_world.z());  // B axes
+  base_point_wheel_forces(base_rates(model), point_B, F, Q);
 }
 
 void end_effector_force(const Model& model, Data& data, const VecQ& q, const Vec3& force_world,
@@ -346,11 +342,9 @@ void end_effector_force(const Model& model, Data& data, const VecQ& q, const Vec
   const Mat3 Rwb = base_pose(model, q).linear();
   const Vec3 F = Rwb.transpose() * force_world;
   const Vec3 p = data.o[n];
-  Jac Jv(3, model.nv());
-  Jv.setZero();
-  if (!model.fixed_base()) base_point_jacobian(base_rates(model), p, Jv);
-  for (int j = 0; j < n; ++j) Jv.col(va + j) = data.R[j].col(2).cross(p - data.o[j]);
-  Q.noalias() = Jv.transpose() * F;
+  if (!model.fixed_base()) base_point_wheel_forces(base_rates(model), p, F, Q);
+  // Joint j: Jv column z_j x (p - o_j).
+  for (int j = 0; j < n; ++j) Q(va + j) = data.R[j].col(2).cross(p - data.o[j]).dot(F);
 }
 
 double kinetic_energy(const Model& model, Data& data, const VecQ& q, const VecV& eta) {

@@ -272,6 +272,45 @@ TEST(Dynamics, ConstraintsAnnihilateNullspace) {
   }
 }
 
+// Generalised forces by virtual power, independently of the Jacobians: Q . eta must equal
+// F . v of the point the force acts on, with v from central differences of the point's world
+// position along q_dot = S(q) eta.
+TEST(Dynamics, GeneralisedForcesMatchVirtualPower) {
+  common::Rng rng(21);
+  for (const Model& m : test_models()) {
+    Data data(m);
+    for (int trial = 0; trial < 10; ++trial) {
+      VecQ q;
+      VecV eta;
+      random_state(m, rng, q, eta);
+      MatQV S;
+      nullspace_matrix(m, q, S);
+      const VecQ q_dot = S * eta;
+      const Eigen::Vector3d F(rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-5, 5));
+      const double h = 1e-6;
+      auto velocity = [&](auto&& position) {
+        const VecQ qp = q + h * q_dot, qm = q - h * q_dot;
+        return Eigen::Vector3d((position(qp) - position(qm)) / (2 * h));
+      };
+      VecV Q;
+      if (m.num_links() > 0) {
+        end_effector_force(m, data, q, F, Q);
+        const Eigen::Vector3d v = velocity([&](const VecQ& x) {
+          return Eigen::Vector3d(end_effector_pose_world(m, x).translation());
+        });
+        EXPECT_NEAR(Q.dot(eta), F.dot(v), 1e-7 * (1 + std::abs(F.dot(v)))) << m.description().name;
+      }
+      if (!m.fixed_base()) {
+        const Eigen::Vector3d p_B(rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), 0.2);
+        base_point_force(m, q, p_B, F, Q);
+        const Eigen::Vector3d v =
+            velocity([&](const VecQ& x) { return Eigen::Vector3d(base_pose(m, x) * p_B); });
+        EXPECT_NEAR(Q.dot(eta), F.dot(v), 1e-7 * (1 + std::abs(F.dot(v)))) << m.description().name;
+      }
+    }
+  }
+}
+
 TEST(Dynamics, SizesAreChecked) {
   const Model m(default_description());
   Data data(m);
