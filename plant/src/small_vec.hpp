@@ -25,9 +25,6 @@ inline V3 v3(const Eigen::Vector3d& v) {
 inline V3 column(const Eigen::Matrix3d& R, int j) {
   return {R(0, j), R(1, j), R(2, j)};
 }
-inline Eigen::Vector3d eigen(const V3& v) {
-  return {v.x, v.y, v.z};
-}
 
 inline V3 operator+(const V3& a, const V3& b) {
   return {a.x + b.x, a.y + b.y, a.z + b.z};
