@@ -14,7 +14,7 @@ RANDOM=$seed
 echo "random seed $seed"
 KILLS=12
 
-# Four jobs: PSO with one seed, PSO with two seeds, PSO + random search, SSA.
+# Four jobs (400 evaluations each): PSO with one seed, PSO with two seeds, PSO + random search, SSA.
 "$PY" - "$SRC/tests/cli/serve_job.json" "$tmp" <<'PY'
 import json, sys
 base = json.load(open(sys.argv[1]))
@@ -25,7 +25,8 @@ variants = [
     {"seeds": [5], "optimizers": [{"type": "ssa", "population": 10}]},
 ]
 for k, v in enumerate(variants):
-    j = dict(base, name="crash-%d" % k, **v)
+    # 400 evaluations: long enough (about a second each) for the kills to land inside jobs.
+    j = dict(base, name="crash-%d" % k, budget={"evaluations": 400}, **v)
     json.dump(j, open("%s/job%d.json" % (sys.argv[2], k), "w"), indent=1)
 PY
 NJOBS=4

@@ -179,6 +179,83 @@ TEST(RolloutTest, DivergingControllerStopsEarlyWithReason) {
   EXPECT_NE(s.reason, tuner::StopReason::kCompleted);
 }
 
+// A RolloutRun advanced in uneven pieces (1, 2, 3, ... samples) records the same trace, RBF
+// records and metrics as one uninterrupted rollout, also when it stops early; abandon() stops
+// it at its last recorded sample; finish() refuses a running rollout.
+TEST(RolloutTest, RunInPiecesEqualsOneRollout) {
+  const tuner::SimulationSettings sim;
+  const tuner::PreparedReference ref =
+      tuner::prepare_reference(nominal(), tuner::default_reference(), sim);
+  auto in_pieces = [&](const controllers::Controller& c, const controllers::Params& p,
+                       const tuner::Scenario& sc, tuner::Trace* tr) {
+    const plant::Model truth = tuner::scenario_plant(nominal(), sc);
+    tuner::RolloutRun r(truth, c, p, sc, ref, sim, *tr, true);
+    for (int n = 1, piece = 1; r.running(); n += ++piece) {
+      r.advance(n);
+      EXPECT_EQ(r.samples(), r.running() ? n : r.trace().samples);
+    }
+    return r.finish();
+  };
+  auto same_result = [](const tuner::RolloutResult& a, const tuner::RolloutResult& b) {
+    EXPECT_EQ(a.reason, b.reason);
+    EXPECT_EQ(a.message, b.message);
+    EXPECT_EQ(a.stop_time, b.stop_time);
+    EXPECT_EQ(a.samples, b.samples);
+    const auto ma = a.metrics.to_map(), mb = b.metrics.to_map();
+    for (size_t i = 0; i < ma.size(); ++i) {
+      if (std::isnan(ma[i].second) && std::isnan(mb[i].second)) continue;
+      EXPECT_EQ(ma[i].second, mb[i].second) << ma[i].first;
+    }
+  };
+  ControllerSettings cs;
+  cs.rbf.enabled = true;
+  const auto fosmc = make_controller("fosmc", nominal(), cs);
+  tuner::Scenario sc;
+  sc.env.has_wind = true;
+  sc.payload_mass = kSeedPayload;
+  sc.noise.joint_angle = 1e-4;
+  sc.noise_seed = 7;
+  tuner::Trace whole, pieces;
+  whole.record_rbf = pieces.record_rbf = true;
+  const plant::Model truth = tuner::scenario_plant(nominal(), sc);
+  const auto a =
+      tuner::rollout_prepared(truth, *fosmc, fosmc->default_params(), sc, ref, sim, &whole);
+  const auto b = in_pieces(*fosmc, fosmc->default_params(), sc, &pieces);
+  ASSERT_TRUE(a.completed()) << a.message;
+  EXPECT_TRUE(traces_identical(whole, pieces));
+  ASSERT_GT(whole.rbf_dim, 0);
+  EXPECT_TRUE(whole.rbf_residual == pieces.rbf_residual);
+  EXPECT_TRUE(whole.rbf_input == pieces.rbf_input);
+  same_result(a, b);
+
+  // Stopped early by its bounds (the diverging gains of the test above).
+  const auto ct = make_controller("ct_pd", nominal());
+  controllers::Params p = ct->default_params();
+  p.values[static_cast<size_t>(ct->parameter_index("kp_arm"))] = 1e5;
+  p.values[static_cast<size_t>(ct->parameter_index("kd_arm"))] = 0.1;
+  const tuner::Scenario nominal_sc;
+  const auto c = tuner::rollout_prepared(nominal(), *ct, p, nominal_sc, ref, sim, &whole);
+  const auto d = in_pieces(*ct, p, nominal_sc, &pieces);
+  ASSERT_FALSE(c.completed());
+  EXPECT_TRUE(traces_identical(whole, pieces));
+  same_result(c, d);
+
+  // Abandoned after 300 samples: stops there, and finish() is refused before.
+  tuner::RolloutRun r(nominal(), *fosmc, fosmc->default_params(), nominal_sc, ref, sim, pieces,
+                      false);
+  r.advance(300);
+  ASSERT_TRUE(r.running());
+  EXPECT_THROW(r.finish(), std::logic_error);
+  r.abandon();
+  EXPECT_FALSE(r.running());
+  r.advance(1000);  // no effect once stopped
+  const auto e = r.finish();
+  EXPECT_EQ(e.reason, tuner::StopReason::kAbandoned);
+  EXPECT_EQ(e.samples, 300);
+  EXPECT_EQ(e.stop_time, 299 * sim.control_period);
+  EXPECT_EQ(pieces.eta.size(), 0);  // record_all = false: metric rows only
+}
+
 TEST(RolloutTest, RbfRecordsGiveNearZeroResidualOnNominalPlant) {
   ControllerSettings cs;
   cs.rbf.enabled = true;

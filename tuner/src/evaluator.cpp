@@ -10,6 +10,7 @@
 #include <atomic>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <stdexcept>
 #include <thread>
 
@@ -21,10 +22,8 @@ namespace tuner {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-// Pruning: bound checks per rollout (every duration / kPruneChecks), and the relative margin a
-// bound must clear above the threshold (rounding of the bound vs the final metrics is ~1e-15).
-constexpr int kPruneChecks = 20;
-constexpr double kPruneMargin = 1e-9;
+// Pruning: a candidate's scenarios advance duration / kPruneChecks at a time (bounded_cost()).
+constexpr int kPruneChecks = 40;
 
 }  // namespace
 
@@ -327,47 +326,32 @@ void Evaluator::evaluate(const Eigen::MatrixXd& X, std::uint64_t run, std::uint6
   // The optimizer's result is the same either way.
   if (prune_above != nullptr && (prune_above->array() < kInf).any() && processes() == 1 &&
       pb.rbf_fit != RbfFitMode::kEveryEvaluation) {
-    // Candidate by candidate (scenarios in order, so the bound accumulates); candidates in
-    // parallel. Each outcome depends on its own rollouts only: deterministic.
+    // Candidates in parallel, each candidate's scenarios side by side (bounded_cost()). Each
+    // outcome depends on its own rollouts only: deterministic.
     struct Outcome {
-      std::vector<RolloutResult> results;  // the scenarios that ran
+      std::vector<RolloutResult> results;  // every scenario, run to its end or abandoned
       double cost = 0.0;
     };
     std::vector<Outcome> out(static_cast<size_t>(n));
     const int period = std::max(1, rollout_samples(pb.simulation) / kPruneChecks);
     impl_->arena->execute([&] {
       tbb::parallel_for(0, n, [&](int i) {
-        Outcome& o = out[static_cast<size_t>(i)];
-        const double thr = (*prune_above)(i);
-        // Sum of scenario costs that proves cost >= thr, with a relative margin against the
-        // rounding differences between the bound and the final metrics.
-        const double target = ns * (thr + kPruneMargin * std::abs(thr));
-        std::vector<double> per;
-        double sum = 0.0;
-        bool pruned = false;
-        for (int s = 0; s < ns && !pruned; ++s) {
-          if (sum >= target) {
-            pruned = true;
-            break;
-          }
-          CostBoundMonitor monitor(period, pb.objective, reference_of(s),
-                                   impl_->true_plants[static_cast<size_t>(s)], pb.simulation,
-                                   target - sum);
-          o.results.push_back(
-              rollout_prepared(impl_->true_plants[static_cast<size_t>(s)], *controller_,
-                               prepared.params[static_cast<size_t>(i)],
-                               prepared.draws[static_cast<size_t>(s)], impl_->reference,
-                               pb.simulation, nullptr, std::isfinite(target) ? &monitor : nullptr));
-          if (o.results.back().reason == StopReason::kAbandoned) {
-            sum += monitor.last_bound();
-            pruned = true;
-          } else {
-            per.push_back(scenario_cost(pb.objective, o.results.back(), reference_of(s),
-                                        pb.simulation.duration));
-            sum += per.back();
-          }
+        thread_local std::vector<Trace> traces;  // reused: no allocation per candidate
+        if (traces.size() < static_cast<size_t>(ns)) traces.resize(static_cast<size_t>(ns));
+        std::vector<std::unique_ptr<RolloutRun>> runs;
+        std::vector<BoundedScenario> scenarios;
+        for (int s = 0; s < ns; ++s) {
+          const plant::Model& truth = impl_->true_plants[static_cast<size_t>(s)];
+          runs.push_back(std::make_unique<RolloutRun>(
+              truth, *controller_, prepared.params[static_cast<size_t>(i)],
+              prepared.draws[static_cast<size_t>(s)], impl_->reference, pb.simulation,
+              traces[static_cast<size_t>(s)], false));
+          scenarios.push_back({runs.back().get(), &truth, reference_of(s)});
         }
-        o.cost = pruned ? sum / ns : aggregate_costs(pb.objective, per);
+        Outcome& o = out[static_cast<size_t>(i)];
+        o.cost = bounded_cost(pb.objective, pb.simulation, scenarios, (*prune_above)(i), period,
+                              &o.results)
+                     .cost;
       });
     });
     for (int i = 0; i < n; ++i) {

@@ -196,4 +196,66 @@ bool CostBoundMonitor::abandon(const Trace& trace) {
   return last_bound_ >= needed_;
 }
 
+BoundedCost bounded_cost(const ObjectiveSpec& objective, const SimulationSettings& settings,
+                         std::span<const BoundedScenario> scenarios, double threshold, int period,
+                         std::vector<RolloutResult>* results) {
+  constexpr double kMargin = 1e-9;  // the bound vs the final metrics differ by ~1e-15
+  const int ns = static_cast<int>(scenarios.size());
+  const int samples = rollout_samples(settings);
+  const double duration = (samples - 1) * settings.control_period;
+  // Sum of scenario costs that proves cost >= threshold.
+  const double target = ns * (threshold + kMargin * std::abs(threshold));
+  results->assign(static_cast<size_t>(ns), RolloutResult{});
+  std::vector<double> bound(static_cast<size_t>(ns), 0.0), gain(static_cast<size_t>(ns), 0.0);
+  std::vector<char> done(static_cast<size_t>(ns), 0);
+  std::vector<MetricBoundAccumulator> acc;
+  acc.reserve(static_cast<size_t>(ns));
+  for (const BoundedScenario& sc : scenarios)
+    acc.emplace_back(*sc.plant, samples, duration, &objective);
+  if (!std::isfinite(target)) period = samples;
+  // Runs scenario s up to `upto` samples; updates its bound (its cost once finished).
+  auto run = [&](int s, int upto) {
+    const auto u = static_cast<size_t>(s);
+    const BoundedScenario& sc = scenarios[u];
+    sc.run->advance(upto);
+    double b;
+    if (sc.run->running()) {
+      b = scenario_cost_lower_bound(objective, acc[u].update(sc.run->trace()), sc.reference);
+    } else {
+      (*results)[u] = sc.run->finish();
+      b = scenario_cost(objective, (*results)[u], sc.reference, settings.duration);
+      done[u] = 1;
+    }
+    gain[u] = b - bound[u];
+    bound[u] = b;
+  };
+  for (int s = 0; s < ns; ++s) run(s, period);
+  BoundedCost out;
+  for (;;) {
+    double sum = 0.0;
+    int next = -1;
+    for (int s = 0; s < ns; ++s) {
+      const auto u = static_cast<size_t>(s);
+      sum += bound[u];
+      if (!done[u] && (next < 0 || gain[u] > gain[static_cast<size_t>(next)])) next = s;
+    }
+    if (next < 0) {  // every scenario finished: the exact cost
+      out.cost = aggregate_costs(objective, bound);
+      return out;
+    }
+    if (sum >= target) {
+      for (int s = 0; s < ns; ++s) {
+        const auto u = static_cast<size_t>(s);
+        if (done[u]) continue;
+        scenarios[u].run->abandon();
+        (*results)[u] = scenarios[u].run->finish();
+      }
+      out.cost = sum / ns;
+      out.pruned = true;
+      return out;
+    }
+    run(next, scenarios[static_cast<size_t>(next)].run->samples() + period);
+  }
+}
+
 }  // namespace tuner

@@ -217,10 +217,53 @@ RolloutResult rollout(const plant::Model& nominal_plant, const controllers::Cont
   return rollout_prepared(truth, controller, params, scenario, prepared, settings, trace);
 }
 
-RolloutResult rollout_prepared(const plant::Model& model, const controllers::Controller& controller,
-                               const controllers::Params& params, const Scenario& scenario,
-                               const PreparedReference& ref, const SimulationSettings& settings,
-                               Trace* trace, RolloutMonitor* monitor) {
+// The loop of rollout.hpp's file comment, paused between samples: sample() measures, computes
+// and records sample k_ and checks the early-stop bounds; plant_step() then integrates over
+// [t_k, t_k+1]. It runs only when the rollout goes on, so a rollout stopped at sample k (or
+// paused and then abandoned there) never integrates past t_k, as in one uninterrupted loop.
+struct RolloutRun::Impl {
+  Impl(const plant::Model& model, const controllers::Controller& controller,
+       const controllers::Params& params, const Scenario& scenario, const PreparedReference& ref,
+       const SimulationSettings& settings, Trace& trace, bool record_all);
+  void sample();
+  void plant_step();
+
+  const plant::Model& model;
+  const controllers::Controller& controller;
+  const plant::Model& nominal;
+  const Scenario& scenario;
+  const PreparedReference& ref;
+  const SimulationSettings& settings;
+  Trace& tr;
+  const bool record_all;
+  const int nq, nv, n_arm;
+  const bool mobile;
+  const double T;
+  const int substeps;
+  const double dt;
+  const int K;
+  const int arm_q0, arm_v0;
+  std::unique_ptr<controllers::ControllerState> state;
+  plant::Data data;
+  plant::Data nominal_data;  // residual records only
+  plant::State x;
+  controllers::ControlInput in;
+  plant::VecV tau, tau_sat, eta_prev, fric;
+  plant::VecQ q_prev;
+  common::Rng rng;
+  ScenarioForces forces;
+  double arm_q[plant::kMaxArmLinks], arm_qd[plant::kMaxArmLinks], arm_qdd[plant::kMaxArmLinks];
+  RolloutResult result;
+  double saturated_for = 0.0;
+  int k = 0;  // next sample to record
+  bool running = true;
+};
+
+namespace {
+
+const plant::Model& checked_nominal(const plant::Model& model,
+                                    const controllers::Controller& controller,
+                                    const Scenario& scenario, const SimulationSettings& settings) {
   std::string why;
   if (!settings.IsValid(&why)) throw std::invalid_argument("SimulationSettings." + why);
   if (!scenario.IsValid(&why)) throw std::invalid_argument("Scenario." + why);
@@ -241,193 +284,249 @@ RolloutResult rollout_prepared(const plant::Model& model, const controllers::Con
         " differs from the controller's settings.control_period = " +
         std::to_string(controller.settings().control_period));
   }
-  const int nq = model.nq(), nv = model.nv(), n_arm = model.num_links();
-  const bool mobile = !model.fixed_base();
-  const double T = settings.control_period;
-  const int substeps = static_cast<int>(std::lround(T / settings.dt));
-  const double dt = T / substeps;
-  const int K = rollout_samples(settings) - 1;
+  return nominal;
+}
 
-  auto state = controller.make_state(params);  // throws for invalid params
-  // Without a caller trace, record into a per-thread buffer reused across rollouts (no
-  // allocation or page faults per rollout) and only the rows the metrics need.
-  thread_local Trace scratch;
-  const bool record_all = trace != nullptr;
-  Trace& tr = record_all ? *trace : scratch;
+}  // namespace
+
+RolloutRun::Impl::Impl(const plant::Model& model_, const controllers::Controller& controller_,
+                       const controllers::Params& params, const Scenario& scenario_,
+                       const PreparedReference& ref_, const SimulationSettings& settings_,
+                       Trace& trace, bool record_all_)
+    : model(model_),
+      controller(controller_),
+      nominal(checked_nominal(model_, controller_, scenario_, settings_)),
+      scenario(scenario_),
+      ref(ref_),
+      settings(settings_),
+      tr(trace),
+      record_all(record_all_),
+      nq(model.nq()),
+      nv(model.nv()),
+      n_arm(model.num_links()),
+      mobile(!model.fixed_base()),
+      T(settings.control_period),
+      substeps(static_cast<int>(std::lround(T / settings.dt))),
+      dt(T / substeps),
+      K(rollout_samples(settings) - 1),
+      arm_q0(model.arm_q_offset()),
+      arm_v0(model.arm_v_offset()),
+      state(controller.make_state(params)),  // throws for invalid params
+      data(model),
+      nominal_data(nominal),
+      x(plant::zero_state(model)),
+      in(controllers::ControlInput::zeros(nominal)),
+      tau(plant::VecV::Zero(nv)),
+      tau_sat(plant::VecV::Zero(nv)),
+      eta_prev(plant::VecV::Zero(nv)),
+      fric(plant::VecV::Zero(nv)),
+      q_prev(plant::VecQ::Zero(nq)),
+      rng(scenario.noise_seed),
+      forces{plant::EnvironmentForces{&model, &data, &scenario.env}, &scenario.input_disturbance} {
+  // Only the rows the metrics need unless the caller keeps the trace.
   if (!record_all) tr.record_rbf = false;
   allocate(tr, nq, nv, K + 1, state->rbf_input_dim, !record_all);
-
-  plant::Data data(model);
-  plant::Data nominal_data(nominal);  // residual records only
-  plant::State x = plant::zero_state(model);
-  controllers::ControlInput in = controllers::ControlInput::zeros(nominal);
-  plant::VecV tau = plant::VecV::Zero(nv), tau_sat = plant::VecV::Zero(nv);
-  plant::VecV eta_prev = plant::VecV::Zero(nv), fric = plant::VecV::Zero(nv);
-  plant::VecQ q_prev = plant::VecQ::Zero(nq);
-  common::Rng rng(scenario.noise_seed);
-  const ScenarioForces forces{plant::EnvironmentForces{&model, &data, &scenario.env},
-                              &scenario.input_disturbance};
-  const int arm_q0 = model.arm_q_offset(), arm_v0 = model.arm_v_offset();
-  double arm_q[plant::kMaxArmLinks], arm_qd[plant::kMaxArmLinks], arm_qdd[plant::kMaxArmLinks];
-
   // Initial state.
-  {
-    const plant::BaseReferenceSample b0 = ref.base.sample(0.0);
-    if (mobile) {
-      x.q(0) = b0.p.x();
-      x.q(1) = b0.p.y();
-      x.q(2) = b0.heading;
-    }
-    if (n_arm > 0 && !ref.arm_joints.empty()) {
-      ref.arm_joints.sample(0.0, arm_q, nullptr, nullptr);
-      for (int j = 0; j < n_arm; ++j) x.q(arm_q0 + j) = arm_q[j];
+  const plant::BaseReferenceSample b0 = ref.base.sample(0.0);
+  if (mobile) {
+    x.q(0) = b0.p.x();
+    x.q(1) = b0.p.y();
+    x.q(2) = b0.heading;
+  }
+  if (n_arm > 0 && !ref.arm_joints.empty()) {
+    ref.arm_joints.sample(0.0, arm_q, nullptr, nullptr);
+    for (int j = 0; j < n_arm; ++j) x.q(arm_q0 + j) = arm_q[j];
+  }
+}
+
+void RolloutRun::Impl::sample() {
+  const double t = k * T;
+  x.t = t;
+  // Measurement.
+  in.t = t;
+  in.period = T;
+  in.q = x.q;
+  in.eta = x.eta;
+  if (scenario.noise.any()) plant::add_sensor_noise(model, scenario.noise, rng, in.q, in.eta);
+  // References.
+  in.base = ref.base.sample(t);
+  if (n_arm > 0 && !ref.arm_joints.empty()) {
+    ref.arm_joints.sample(t, arm_q, arm_qd, arm_qdd);
+    for (int j = 0; j < n_arm; ++j) {
+      in.q_ref(arm_v0 + j) = arm_q[j];
+      in.qd_ref(arm_v0 + j) = arm_qd[j];
+      in.qdd_ref(arm_v0 + j) = arm_qdd[j];
     }
   }
+  controller.compute(*state, in, tau);
+  plant::saturate(model, tau, tau_sat);
 
-  RolloutResult result;
-  double saturated_for = 0.0;
-  const plant::VecV& limits = model.torque_limits();
-  for (int k = 0; k <= K; ++k) {
-    const double t = k * T;
-    x.t = t;
-    // Measurement.
-    in.t = t;
-    in.period = T;
-    in.q = x.q;
-    in.eta = x.eta;
-    if (scenario.noise.any()) plant::add_sensor_noise(model, scenario.noise, rng, in.q, in.eta);
-    // References.
-    in.base = ref.base.sample(t);
-    if (n_arm > 0 && !ref.arm_joints.empty()) {
-      ref.arm_joints.sample(t, arm_q, arm_qd, arm_qdd);
-      for (int j = 0; j < n_arm; ++j) {
-        in.q_ref(arm_v0 + j) = arm_q[j];
-        in.qd_ref(arm_v0 + j) = arm_qd[j];
-        in.qdd_ref(arm_v0 + j) = arm_qdd[j];
-      }
-    }
-    controller.compute(*state, in, tau);
-    plant::saturate(model, tau, tau_sat);
-
-    // Record.
-    tr.t[static_cast<size_t>(k)] = t;
-    tr.q.col(k) = x.q;
-    if (record_all) tr.eta.col(k) = x.eta;
-    tr.base_ref(0, k) = in.base.p.x();
-    tr.base_ref(1, k) = in.base.p.y();
-    tr.base_ref(2, k) = in.base.heading;
-    tr.q_ref.col(k) = state->q_ref;
-    if (record_all) tr.qd_ref.col(k) = state->qd_ref;
+  // Record.
+  tr.t[static_cast<size_t>(k)] = t;
+  tr.q.col(k) = x.q;
+  if (record_all) tr.eta.col(k) = x.eta;
+  tr.base_ref(0, k) = in.base.p.x();
+  tr.base_ref(1, k) = in.base.p.y();
+  tr.base_ref(2, k) = in.base.heading;
+  tr.q_ref.col(k) = state->q_ref;
+  if (record_all) tr.qd_ref.col(k) = state->qd_ref;
+  for (int c = 0; c < nv; ++c) {
+    tr.error(c, k) = state->q_ref(c) - x.q(c + arm_q0 - arm_v0);
+  }
+  tr.tau_cmd.col(k) = tau;
+  tr.tau_applied.col(k) = tau_sat;
+  if (record_all) {
+    tr.sliding.col(k) = state->sliding;
+    tr.compensation.col(k) = state->compensation;
+  }
+  if (mobile) {
+    tr.base_speed[static_cast<size_t>(k)] = plant::base_twist(model, x.eta(0), x.eta(1))(0);
+    tr.base_speed_ref[static_cast<size_t>(k)] = in.base.speed;
+    tr.base_error[static_cast<size_t>(k)] =
+        std::hypot(x.q(0) - in.base.p.x(), x.q(1) - in.base.p.y());
+  }
+  if (n_arm > 0) {
+    // ^0 p_n = R_0' (o_n - o_0) from the plant's kinematics at x.q, which the first
+    // integrator stage of the next plant step reuses (plant::Data caches them by q).
+    plant::arm_kinematics(model, data, x.q);
+    const Eigen::Vector3d p0 = data.R[0].transpose() * (data.o[n_arm] - data.o[0]);
+    Eigen::Vector3d pt, vt, at;
+    ref.arm.sample(t, &pt, &vt, &at);
+    tr.ee_error[static_cast<size_t>(k)] = (p0 - pt).norm();
+  }
+  if (tr.rbf_dim > 0) {
     for (int c = 0; c < nv; ++c) {
-      tr.error(c, k) = state->q_ref(c) - x.q(c + arm_q0 - arm_v0);
-    }
-    tr.tau_cmd.col(k) = tau;
-    tr.tau_applied.col(k) = tau_sat;
-    if (record_all) {
-      tr.sliding.col(k) = state->sliding;
-      tr.compensation.col(k) = state->compensation;
-    }
-    if (mobile) {
-      tr.base_speed[static_cast<size_t>(k)] = plant::base_twist(model, x.eta(0), x.eta(1))(0);
-      tr.base_speed_ref[static_cast<size_t>(k)] = in.base.speed;
-      tr.base_error[static_cast<size_t>(k)] =
-          std::hypot(x.q(0) - in.base.p.x(), x.q(1) - in.base.p.y());
-    }
-    if (n_arm > 0) {
-      // ^0 p_n = R_0' (o_n - o_0) from the plant's kinematics at x.q, which the first
-      // integrator stage of the next plant step reuses (plant::Data caches them by q).
-      plant::arm_kinematics(model, data, x.q);
-      const Eigen::Vector3d p0 = data.R[0].transpose() * (data.o[n_arm] - data.o[0]);
-      Eigen::Vector3d pt, vt, at;
-      ref.arm.sample(t, &pt, &vt, &at);
-      tr.ee_error[static_cast<size_t>(k)] = (p0 - pt).norm();
-    }
-    if (tr.rbf_dim > 0) {
-      for (int c = 0; c < nv; ++c) {
-        for (int i = 0; i < tr.rbf_dim; ++i) {
-          tr.rbf_input(c * tr.rbf_dim + i, k) = state->rbf_input(i, c);
-        }
-        tr.rbf_scale(c, k) = state->rbf_output_scale(c);
+      for (int i = 0; i < tr.rbf_dim; ++i) {
+        tr.rbf_input(c * tr.rbf_dim + i, k) = state->rbf_input(i, c);
       }
-    }
-    tr.samples = k + 1;
-    result.stop_time = t;
-
-    // Early stop.
-    if (!all_finite(x.q, x.eta) || !tau.allFinite()) {
-      result.reason = StopReason::kNonFinite;
-      result.message = "non-finite state or command at t = " + std::to_string(t) + " s";
-      break;
-    }
-    if (mobile && tr.base_error[static_cast<size_t>(k)] > settings.max_base_error) {
-      result.reason = StopReason::kStateOutOfBounds;
-      result.message = "base position error " + std::to_string(tr.base_error[k]) + " m > " +
-                       std::to_string(settings.max_base_error) + " m at t = " + std::to_string(t);
-      break;
-    }
-    bool out = false;
-    for (int c = arm_v0; c < nv && !out; ++c) {
-      if (std::abs(tr.error(c, k)) > settings.max_joint_error) {
-        out = true;
-        result.message = "joint " + std::to_string(c - arm_v0 + 1) + " error " +
-                         std::to_string(tr.error(c, k)) + " rad beyond " +
-                         std::to_string(settings.max_joint_error) +
-                         " rad at t = " + std::to_string(t);
-      }
-    }
-    for (int c = 0; c < nv && !out; ++c) {
-      if (std::abs(x.eta(c)) > settings.max_velocity) {
-        out = true;
-        result.message = "velocity " + model.v_names()[c] + " = " + std::to_string(x.eta(c)) +
-                         " rad/s beyond " + std::to_string(settings.max_velocity) +
-                         " at t = " + std::to_string(t);
-      }
-    }
-    if (out) {
-      result.reason = StopReason::kStateOutOfBounds;
-      break;
-    }
-    bool any_sat = false;
-    for (int c = 0; c < nv; ++c) any_sat = any_sat || std::abs(tau(c)) >= limits(c);
-    saturated_for = any_sat ? saturated_for + T : 0.0;
-    if (saturated_for > settings.max_saturation_time) {
-      result.reason = StopReason::kSaturation;
-      result.message = "torque saturated for " + std::to_string(saturated_for) +
-                       " s at t = " + std::to_string(t);
-      break;
-    }
-    if (k == K) break;
-    if (monitor != nullptr && (k + 1) % monitor->period() == 0 && monitor->abandon(tr)) {
-      result.reason = StopReason::kAbandoned;
-      result.message = "abandoned at t = " + std::to_string(t) +
-                       " s: its cost cannot beat the optimizer's threshold";
-      break;
-    }
-
-    // Plant over one control period (zero-order hold).
-    q_prev = x.q;
-    eta_prev = x.eta;
-    for (int s = 0; s < substeps; ++s) {
-      plant::step(model, data, settings.integrator, dt, x, tau, forces);
-    }
-    if (tr.rbf_dim > 0) {
-      // Torque residual of the nominal model over [t_k, t_k+1] on the true state.
-      plant::VecV eta_dot = (x.eta - eta_prev) / T;
-      const plant::MatV& M = plant::reduced_mass_matrix(nominal, nominal_data, q_prev);
-      const plant::VecV& h = plant::nonlinear_effects(nominal, nominal_data, q_prev, eta_prev);
-      if (controller.settings().friction_compensation) {
-        plant::friction_torques(nominal, eta_prev, fric);
-      } else {
-        fric.setZero();
-      }
-      plant::VecV r = tau_sat - M * eta_dot - h - fric;
-      tr.rbf_residual.col(k) = r;
+      tr.rbf_scale(c, k) = state->rbf_output_scale(c);
     }
   }
+  tr.samples = k + 1;
+  result.stop_time = t;
+  ++k;
+  running = false;  // until every check below has passed
+
+  // Early stop.
+  if (!all_finite(x.q, x.eta) || !tau.allFinite()) {
+    result.reason = StopReason::kNonFinite;
+    result.message = "non-finite state or command at t = " + std::to_string(t) + " s";
+    return;
+  }
+  const int j = k - 1;  // the sample just recorded
+  if (mobile && tr.base_error[static_cast<size_t>(j)] > settings.max_base_error) {
+    result.reason = StopReason::kStateOutOfBounds;
+    result.message = "base position error " + std::to_string(tr.base_error[j]) + " m > " +
+                     std::to_string(settings.max_base_error) + " m at t = " + std::to_string(t);
+    return;
+  }
+  bool out = false;
+  for (int c = arm_v0; c < nv && !out; ++c) {
+    if (std::abs(tr.error(c, j)) > settings.max_joint_error) {
+      out = true;
+      result.message = "joint " + std::to_string(c - arm_v0 + 1) + " error " +
+                       std::to_string(tr.error(c, j)) + " rad beyond " +
+                       std::to_string(settings.max_joint_error) +
+                       " rad at t = " + std::to_string(t);
+    }
+  }
+  for (int c = 0; c < nv && !out; ++c) {
+    if (std::abs(x.eta(c)) > settings.max_velocity) {
+      out = true;
+      result.message = "velocity " + model.v_names()[c] + " = " + std::to_string(x.eta(c)) +
+                       " rad/s beyond " + std::to_string(settings.max_velocity) +
+                       " at t = " + std::to_string(t);
+    }
+  }
+  if (out) {
+    result.reason = StopReason::kStateOutOfBounds;
+    return;
+  }
+  const plant::VecV& limits = model.torque_limits();
+  bool any_sat = false;
+  for (int c = 0; c < nv; ++c) any_sat = any_sat || std::abs(tau(c)) >= limits(c);
+  saturated_for = any_sat ? saturated_for + T : 0.0;
+  if (saturated_for > settings.max_saturation_time) {
+    result.reason = StopReason::kSaturation;
+    result.message =
+        "torque saturated for " + std::to_string(saturated_for) + " s at t = " + std::to_string(t);
+    return;
+  }
+  running = j < K;
+}
+
+void RolloutRun::Impl::plant_step() {
+  // Plant over one control period (zero-order hold) from sample k - 1.
+  q_prev = x.q;
+  eta_prev = x.eta;
+  for (int s = 0; s < substeps; ++s) {
+    plant::step(model, data, settings.integrator, dt, x, tau, forces);
+  }
+  if (tr.rbf_dim > 0) {
+    // Torque residual of the nominal model over [t_k, t_k+1] on the true state.
+    plant::VecV eta_dot = (x.eta - eta_prev) / T;
+    const plant::MatV& M = plant::reduced_mass_matrix(nominal, nominal_data, q_prev);
+    const plant::VecV& h = plant::nonlinear_effects(nominal, nominal_data, q_prev, eta_prev);
+    if (controller.settings().friction_compensation) {
+      plant::friction_torques(nominal, eta_prev, fric);
+    } else {
+      fric.setZero();
+    }
+    plant::VecV r = tau_sat - M * eta_dot - h - fric;
+    tr.rbf_residual.col(k - 1) = r;
+  }
+}
+
+RolloutRun::RolloutRun(const plant::Model& true_plant, const controllers::Controller& controller,
+                       const controllers::Params& params, const Scenario& scenario,
+                       const PreparedReference& reference, const SimulationSettings& settings,
+                       Trace& trace, bool record_all)
+    : impl_(std::make_unique<Impl>(true_plant, controller, params, scenario, reference, settings,
+                                   trace, record_all)) {}
+
+RolloutRun::~RolloutRun() = default;
+
+void RolloutRun::advance(int samples) {
+  Impl& r = *impl_;
+  while (r.running && r.k < samples) {
+    if (r.k > 0) r.plant_step();
+    r.sample();
+  }
+}
+
+bool RolloutRun::running() const {
+  return impl_->running;
+}
+
+int RolloutRun::samples() const {
+  return impl_->tr.samples;
+}
+
+void RolloutRun::abandon() {
+  Impl& r = *impl_;
+  if (!r.running) return;
+  r.running = false;
+  r.result.reason = StopReason::kAbandoned;
+  r.result.message = "abandoned at t = " + std::to_string(r.result.stop_time) +
+                     " s: its cost cannot beat the optimizer's threshold";
+}
+
+const Trace& RolloutRun::trace() const {
+  return impl_->tr;
+}
+
+RolloutResult RolloutRun::finish() {
+  Impl& r = *impl_;
+  if (r.running) {
+    throw std::logic_error("RolloutRun::finish: the rollout is still running (advance() it to " +
+                           std::to_string(r.K + 1) + " samples or abandon() it first)");
+  }
+  Trace& tr = r.tr;
+  RolloutResult result = std::move(r.result);
   result.samples = tr.samples;
-  result.controller_fallbacks = state->numerical_fallbacks;
+  result.controller_fallbacks = r.state->numerical_fallbacks;
   // Path errors of the base (tuner metrics), then the scalar metrics.
-  if (mobile && tr.samples >= 1) {
+  if (r.mobile && tr.samples >= 1) {
     const auto n = static_cast<size_t>(tr.samples);
     PathErrors pe =
         path_errors({tr.q.data(), n}, {tr.q.data() + tr.q.cols(), n}, tr.row(tr.base_ref, 0),
@@ -435,8 +534,29 @@ RolloutResult rollout_prepared(const plant::Model& model, const controllers::Con
     tr.along_track = std::move(pe.along_track);
     tr.lateral = std::move(pe.lateral);
   }
-  result.metrics = compute_metrics(tr, model, settings);
+  result.metrics = compute_metrics(tr, r.model, r.settings);
   return result;
+}
+
+RolloutResult rollout_prepared(const plant::Model& model, const controllers::Controller& controller,
+                               const controllers::Params& params, const Scenario& scenario,
+                               const PreparedReference& ref, const SimulationSettings& settings,
+                               Trace* trace, RolloutMonitor* monitor) {
+  // Without a caller trace, record into a per-thread buffer reused across rollouts (no
+  // allocation or page faults per rollout) and only the rows the metrics need.
+  thread_local Trace scratch;
+  const bool record_all = trace != nullptr;
+  Trace& tr = record_all ? *trace : scratch;
+  RolloutRun run(model, controller, params, scenario, ref, settings, tr, record_all);
+  if (monitor == nullptr) {
+    run.advance(rollout_samples(settings));
+  } else {
+    for (int n = monitor->period(); run.running(); n += monitor->period()) {
+      run.advance(n);
+      if (run.running() && monitor->abandon(tr)) run.abandon();
+    }
+  }
+  return run.finish();
 }
 
 Metrics compute_metrics(const Trace& tr, const plant::Model& model,

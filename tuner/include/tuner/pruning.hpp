@@ -3,9 +3,10 @@
 // PSO only compares a candidate's cost with its particle's personal best p_i (a cost c_i
 // replaces p_i when c_i < p_i, and the global best is the least p_i), so any reported cost
 // c >= p_i leaves the swarm exactly as the true cost would (Optimizer::prune_thresholds()).
-// The evaluator therefore runs a candidate's scenarios one after the other and, every
-// `period` control samples, bounds the final aggregate from below with what it has seen so
-// far; once the bound reaches the threshold it abandons the candidate and reports the bound.
+// The evaluator therefore runs a candidate's scenarios side by side, `period` control samples
+// at a time (bounded_cost(): each next period goes to the scenario whose bound rose most in
+// its last one), bounds the final aggregate from below with what it has seen so far, and once
+// the bound reaches the threshold abandons the candidate and reports the bound.
 //
 // Why the bounds hold: every scenario-cost term is a non-negative weight times a metric that
 // can only grow as samples are added (sums of squares over the fixed final sample count,
@@ -22,6 +23,7 @@
 
 #include <array>
 #include <span>
+#include <vector>
 
 #include "plant/model.hpp"
 #include "tuner/objective.hpp"
@@ -99,5 +101,33 @@ class CostBoundMonitor final : public RolloutMonitor {
   double needed_;
   double last_bound_ = 0.0;
 };
+
+/// One scenario of a candidate under bounded_cost(): its rollout (constructed, not yet
+/// advanced), its true plant and its scenario_cost() reference values.
+struct BoundedScenario {
+  RolloutRun* run;
+  const plant::Model* plant;
+  std::span<const double> reference;
+};
+
+/// What bounded_cost() found for one candidate.
+struct BoundedCost {
+  double cost = 0.0;    ///< aggregate_costs() of the scenarios, or the bound that pruned it
+  bool pruned = false;  ///< true: cost is a lower bound >= the threshold, not the cost
+};
+
+/// The cost of one candidate over its scenarios, or a proof that it is >= `threshold`. The
+/// rollouts run a period at a time: first every scenario's first `period` samples, then always
+/// the scenario whose cost bound rose most over its own last period (ties: the first). As soon
+/// as the mean of the scenario bounds (exact costs for the finished ones) reaches the
+/// threshold, up to a relative margin of 1e-9 against rounding, the running rollouts are
+/// abandoned and that mean is the result (pruned). A few scenarios usually carry most of a
+/// poor candidate's cost and most of a rollout's cost accrues in its first samples; this order
+/// spends the simulated time there. With an infinite threshold every rollout runs to its end in
+/// one piece. A pure function of the candidate's own rollouts (deterministic); results[s]
+/// receives each scenario's RolloutResult (abandoned ones included).
+BoundedCost bounded_cost(const ObjectiveSpec& objective, const SimulationSettings& settings,
+                         std::span<const BoundedScenario> scenarios, double threshold, int period,
+                         std::vector<RolloutResult>* results);
 
 }  // namespace tuner

@@ -33,6 +33,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <utility>
@@ -228,6 +229,42 @@ class RolloutMonitor {
 
  private:
   int period_;
+};
+
+/// A rollout run in pieces: the loop of the file comment, paused between samples. This is what
+/// rollout_prepared() runs, and what lets the evaluator run a candidate's scenarios side by side
+/// and stop them together (tuner/pruning.hpp). However it is split into pieces, the result
+/// equals one uninterrupted rollout bit for bit. The model, controller, scenario, reference,
+/// settings and trace must outlive it. Not thread safe (one run per thread at a time); not
+/// copyable.
+class RolloutRun {
+ public:
+  /// Records into `trace` (resized; record_all = false: only the rows compute_metrics() reads,
+  /// the others are emptied and record_rbf is cleared). Throws std::invalid_argument naming the
+  /// field for invalid settings, scenario or params, like rollout_prepared().
+  RolloutRun(const plant::Model& true_plant, const controllers::Controller& controller,
+             const controllers::Params& params, const Scenario& scenario,
+             const PreparedReference& reference, const SimulationSettings& settings, Trace& trace,
+             bool record_all);
+  ~RolloutRun();
+  RolloutRun(const RolloutRun&) = delete;
+  RolloutRun& operator=(const RolloutRun&) = delete;
+
+  /// Runs until `samples` samples are recorded (capped at rollout_samples()) or it stops.
+  void advance(int samples);
+  /// True until the last sample is recorded, an early-stop bound is hit or abandon() is called.
+  bool running() const;
+  int samples() const;  ///< samples recorded so far
+  /// Stops a running rollout at its last recorded sample with StopReason::kAbandoned.
+  void abandon();
+  const Trace& trace() const;
+  /// Path errors and metrics of what was recorded. Once, after running() became false (throws
+  /// std::logic_error otherwise).
+  RolloutResult finish();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
 };
 
 /// Same with the true plant and the reference already built (what an evaluator calls in its
