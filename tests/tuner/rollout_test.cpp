@@ -181,7 +181,8 @@ TEST(RolloutTest, DivergingControllerStopsEarlyWithReason) {
 
 // A RolloutRun advanced in uneven pieces (1, 2, 3, ... samples) records the same trace, RBF
 // records and metrics as one uninterrupted rollout, also when it stops early; abandon() stops
-// it at its last recorded sample; finish() refuses a running rollout.
+// it at its last recorded sample; finish() refuses a running rollout, and finish(false) leaves
+// the metrics undefined.
 TEST(RolloutTest, RunInPiecesEqualsOneRollout) {
   const tuner::SimulationSettings sim;
   const tuner::PreparedReference ref =
@@ -248,8 +249,10 @@ TEST(RolloutTest, RunInPiecesEqualsOneRollout) {
   EXPECT_THROW(r.finish(), std::logic_error);
   r.abandon();
   EXPECT_FALSE(r.running());
-  r.advance(1000);  // no effect once stopped
-  const auto e = r.finish();
+  r.advance(1000);                 // no effect once stopped
+  const auto e = r.finish(false);  // without metrics: all NaN
+  EXPECT_TRUE(std::isnan(e.metrics.joint_rmse));
+  EXPECT_TRUE(std::isnan(e.metrics.chattering));
   EXPECT_EQ(e.reason, tuner::StopReason::kAbandoned);
   EXPECT_EQ(e.samples, 300);
   EXPECT_EQ(e.stop_time, 299 * sim.control_period);

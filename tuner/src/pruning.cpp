@@ -248,7 +248,7 @@ BoundedCost bounded_cost(const ObjectiveSpec& objective, const SimulationSetting
         const auto u = static_cast<size_t>(s);
         if (done[u]) continue;
         scenarios[u].run->abandon();
-        (*results)[u] = scenarios[u].run->finish();
+        (*results)[u] = scenarios[u].run->finish(false);  // its metrics are not needed
       }
       out.cost = sum / ns;
       out.pruned = true;

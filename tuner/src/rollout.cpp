@@ -64,6 +64,41 @@ bool all_finite(const plant::VecQ& q, const plant::VecV& eta) {
   return q.allFinite() && eta.allFinite();
 }
 
+// Every figure NaN (undefined), duration included.
+Metrics undefined_metrics() {
+  Metrics m;
+  double* all[] = {&m.joint_rmse,
+                   &m.joint_iae,
+                   &m.joint_ise,
+                   &m.joint_itae,
+                   &m.joint_peak_after_transient,
+                   &m.joint_steady_band,
+                   &m.wheel_rmse,
+                   &m.ee_rmse,
+                   &m.ee_iae,
+                   &m.ee_ise,
+                   &m.ee_itae,
+                   &m.ee_peak_after_transient,
+                   &m.ee_steady_band,
+                   &m.base_rmse,
+                   &m.base_iae,
+                   &m.base_ise,
+                   &m.base_itae,
+                   &m.lateral_rmse,
+                   &m.along_track_rmse,
+                   &m.lateral_steady_band,
+                   &m.rise_time,
+                   &m.overshoot_percent,
+                   &m.settling_time,
+                   &m.effort,
+                   &m.peak_torque,
+                   &m.saturation_fraction,
+                   &m.chattering};
+  for (double* p : all) *p = kNaN;
+  m.duration = kNaN;
+  return m;
+}
+
 }  // namespace
 
 bool Scenario::IsValid(std::string* why) const {
@@ -515,7 +550,7 @@ const Trace& RolloutRun::trace() const {
   return impl_->tr;
 }
 
-RolloutResult RolloutRun::finish() {
+RolloutResult RolloutRun::finish(bool with_metrics) {
   Impl& r = *impl_;
   if (r.running) {
     throw std::logic_error("RolloutRun::finish: the rollout is still running (advance() it to " +
@@ -525,6 +560,10 @@ RolloutResult RolloutRun::finish() {
   RolloutResult result = std::move(r.result);
   result.samples = tr.samples;
   result.controller_fallbacks = r.state->numerical_fallbacks;
+  if (!with_metrics) {
+    result.metrics = undefined_metrics();
+    return result;
+  }
   // Path errors of the base (tuner metrics), then the scalar metrics.
   if (r.mobile && tr.samples >= 1) {
     const auto n = static_cast<size_t>(tr.samples);
@@ -564,34 +603,7 @@ Metrics compute_metrics(const Trace& tr, const plant::Model& model,
   Metrics m;
   const int N = tr.samples;
   if (N < 2) {
-    double* all[] = {&m.joint_rmse,
-                     &m.joint_iae,
-                     &m.joint_ise,
-                     &m.joint_itae,
-                     &m.joint_peak_after_transient,
-                     &m.joint_steady_band,
-                     &m.wheel_rmse,
-                     &m.ee_rmse,
-                     &m.ee_iae,
-                     &m.ee_ise,
-                     &m.ee_itae,
-                     &m.ee_peak_after_transient,
-                     &m.ee_steady_band,
-                     &m.base_rmse,
-                     &m.base_iae,
-                     &m.base_ise,
-                     &m.base_itae,
-                     &m.lateral_rmse,
-                     &m.along_track_rmse,
-                     &m.lateral_steady_band,
-                     &m.rise_time,
-                     &m.overshoot_percent,
-                     &m.settling_time,
-                     &m.effort,
-                     &m.peak_torque,
-                     &m.saturation_fraction,
-                     &m.chattering};
-    for (double* p : all) *p = kNaN;
+    m = undefined_metrics();
     m.duration = N == 1 ? 0.0 : kNaN;
     return m;
   }

@@ -125,7 +125,7 @@ struct BoundedCost {
 /// poor candidate's cost and most of a rollout's cost accrues in its first samples; this order
 /// spends the simulated time there. With an infinite threshold every rollout runs to its end in
 /// one piece. A pure function of the candidate's own rollouts (deterministic); results[s]
-/// receives each scenario's RolloutResult (abandoned ones included).
+/// receives each scenario's RolloutResult (abandoned ones included, with NaN metrics).
 BoundedCost bounded_cost(const ObjectiveSpec& objective, const SimulationSettings& settings,
                          std::span<const BoundedScenario> scenarios, double threshold, int period,
                          std::vector<RolloutResult>* results);

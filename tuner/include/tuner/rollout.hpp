@@ -259,8 +259,9 @@ class RolloutRun {
   void abandon();
   const Trace& trace() const;
   /// Path errors and metrics of what was recorded. Once, after running() became false (throws
-  /// std::logic_error otherwise).
-  RolloutResult finish();
+  /// std::logic_error otherwise). with_metrics = false: neither is computed and every metric is
+  /// NaN, for a rollout whose metrics nobody reads (one abandoned by pruning).
+  RolloutResult finish(bool with_metrics = true);
 
  private:
   struct Impl;
