@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 
 #include "tuner/campaign.hpp"
 #include "tuner/evaluator.hpp"
@@ -139,6 +140,59 @@ TEST(Pruning, EvaluatorReportsExactCostsBelowTheThresholdAndBoundsAbove) {
   Eigen::VectorXd again;
   ev.evaluate(X, 0, 5, &again, &inf);
   for (int i = 0; i < n; ++i) EXPECT_EQ(again(i), exact(i));
+}
+
+// bounded_cost() on its own: with an infinite threshold every scenario runs to its end and the
+// cost is the aggregate of ordinary rollouts, bit for bit; with a threshold below that cost it
+// prunes, reports a value between the threshold and the cost, and abandons what still ran;
+// above the cost it returns the exact cost.
+TEST(Pruning, BoundedCostIsExactBelowTheThresholdAndABoundAbove) {
+  const TuningProblem p = problem_with_disturbances();
+  Evaluator ev(p, 1);
+  const plant::Model nominal(p.plant);
+  const PreparedReference ref = prepare_reference(nominal, p.reference, p.simulation);
+  std::vector<plant::Model> plants;
+  for (const Scenario& s : p.scenarios) plants.push_back(scenario_plant(nominal, s));
+  const controllers::Params params = ev.params_for(ev.initial_point());
+  std::vector<double> per;
+  for (size_t s = 0; s < plants.size(); ++s) {
+    const RolloutResult r = rollout_prepared(plants[s], ev.controller(), params, p.scenarios[s],
+                                             ref, p.simulation, nullptr);
+    per.push_back(scenario_cost(p.objective, r, {}, p.simulation.duration));
+  }
+  const double exact = aggregate_costs(p.objective, per);
+  ASSERT_TRUE(std::isfinite(exact));
+  auto bounded = [&](double threshold, std::vector<RolloutResult>* results) {
+    std::vector<Trace> traces(plants.size());
+    std::vector<std::unique_ptr<RolloutRun>> runs;
+    std::vector<BoundedScenario> sc;
+    for (size_t s = 0; s < plants.size(); ++s) {
+      runs.push_back(std::make_unique<RolloutRun>(
+          plants[s], ev.controller(), params, p.scenarios[s], ref, p.simulation, traces[s], false));
+      sc.push_back({runs.back().get(), &plants[s], {}});
+    }
+    return bounded_cost(p.objective, p.simulation, sc, threshold, 15, results);
+  };
+  std::vector<RolloutResult> results;
+  const BoundedCost all = bounded(INFINITY, &results);
+  EXPECT_FALSE(all.pruned);
+  EXPECT_EQ(all.cost, exact);
+  for (const RolloutResult& r : results) EXPECT_NE(r.reason, StopReason::kAbandoned);
+  const BoundedCost above = bounded(exact * 1.01, &results);
+  EXPECT_FALSE(above.pruned);
+  EXPECT_EQ(above.cost, exact);
+  const BoundedCost below = bounded(exact * 0.5, &results);
+  EXPECT_TRUE(below.pruned);
+  EXPECT_GE(below.cost, exact * 0.5);
+  EXPECT_LE(below.cost, exact * (1 + 1e-12));
+  int abandoned = 0;
+  for (const RolloutResult& r : results) {
+    if (r.reason != StopReason::kAbandoned) continue;
+    ++abandoned;
+    EXPECT_LT(r.samples, rollout_samples(p.simulation));
+    EXPECT_TRUE(std::isnan(r.metrics.joint_rmse));  // not computed for abandoned rollouts
+  }
+  EXPECT_GT(abandoned, 0);
 }
 
 // A PSO run with pruning equals the unpruned run exactly (best point, cost, history), and
