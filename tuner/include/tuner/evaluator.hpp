@@ -82,7 +82,9 @@ struct EvaluationStats {
   std::int64_t rollouts = 0;
   std::int64_t rollouts_stopped_early = 0;  ///< failed (diverged, saturated) or abandoned
   std::int64_t rollouts_abandoned = 0;      ///< stopped by pruning (tuner/pruning.hpp)
-  std::int64_t rollouts_skipped = 0;        ///< never started: the candidate was already pruned
+  /// Never started because the candidate was already pruned. Always 0 since pruning runs a
+  /// candidate's scenarios side by side (every one starts); kept for result.json's format.
+  std::int64_t rollouts_skipped = 0;
   double simulated_seconds = 0.0;           ///< sum of simulated time over rollouts
   /// Time not simulated thanks to early stopping: failed, abandoned and skipped rollouts.
   double simulated_seconds_saved = 0.0;
