@@ -7,6 +7,7 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <vector>
 
 #include "controllers/controller.hpp"
 #include "plant/model.hpp"
@@ -114,8 +115,9 @@ BENCHMARK(BM_RbfFosmcRollout2sRk4)
     ->Args({3, 3})
     ->Args({3, 6});
 // One 2 s rollout of a controller type with its default parameters on the nominal plant;
-// `monitored`: watched by the pruning monitor (tuner/pruning.hpp) at the evaluator's 20 checks
-// per rollout, with a threshold it never reaches.
+// `monitored`: run as the pruning evaluator runs it (tuner::bounded_cost, advanced
+// tuner::kPrunePeriods periods at a time with a cost bound after each, into a metrics-only
+// trace), with a threshold it never reaches.
 void rollout(benchmark::State& st, const char* type, const controllers::ControllerSettings& cs = {},
              bool monitored = false) {
   const auto c = controllers::make_controller(type, model(), cs);
@@ -126,18 +128,25 @@ void rollout(benchmark::State& st, const char* type, const controllers::Controll
   const tuner::PreparedReference ref =
       tuner::prepare_reference(model(), tuner::default_reference(), sim);
   const tuner::ObjectiveSpec objective;
-  const int period = tuner::rollout_samples(sim) / 20;
+  const int period = tuner::rollout_samples(sim) / tuner::kPrunePeriods;
   tuner::Trace trace;
+  std::vector<tuner::RolloutResult> results;
   for (auto _ : st) {
-    tuner::CostBoundMonitor monitor(period, objective, {}, truth, sim, 1e300);
-    const auto r =
-        tuner::rollout_prepared(truth, *c, p, sc, ref, sim, &trace, monitored ? &monitor : nullptr);
-    benchmark::DoNotOptimize(r.metrics.joint_rmse);
+    if (monitored) {
+      tuner::RolloutRun run(truth, *c, p, sc, ref, sim, trace, false);
+      const tuner::BoundedScenario one{&run, &truth, {}};
+      const tuner::BoundedCost b =
+          tuner::bounded_cost(objective, sim, {&one, 1}, 1e300, period, &results);
+      benchmark::DoNotOptimize(b.cost);
+    } else {
+      const auto r = tuner::rollout_prepared(truth, *c, p, sc, ref, sim, &trace);
+      benchmark::DoNotOptimize(r.metrics.joint_rmse);
+    }
   }
 }
 
-// The default RBF-FOSMC rollout with the pruning monitor: its overhead, side by side with
-// BM_RbfFosmcRollout2sRk4/0/0.
+// The default RBF-FOSMC rollout under the pruning evaluator's bounds: their overhead, side by
+// side with BM_RbfFosmcRollout2sRk4/0/0 (which records the whole trace).
 void BM_RbfFosmcRollout2sRk4PruningMonitor(benchmark::State& st) {
   controllers::ControllerSettings cs;
   cs.rbf.enabled = true;

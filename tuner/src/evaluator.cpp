@@ -22,8 +22,6 @@ namespace tuner {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-// Pruning: a candidate's scenarios advance duration / kPruneChecks at a time (bounded_cost()).
-constexpr int kPruneChecks = 40;
 
 }  // namespace
 
@@ -333,7 +331,7 @@ void Evaluator::evaluate(const Eigen::MatrixXd& X, std::uint64_t run, std::uint6
       double cost = 0.0;
     };
     std::vector<Outcome> out(static_cast<size_t>(n));
-    const int period = std::max(1, rollout_samples(pb.simulation) / kPruneChecks);
+    const int period = std::max(1, rollout_samples(pb.simulation) / kPrunePeriods);
     impl_->arena->execute([&] {
       tbb::parallel_for(0, n, [&](int i) {
         thread_local std::vector<Trace> traces;  // reused: no allocation per candidate

@@ -181,21 +181,6 @@ Metrics metric_lower_bounds(const Trace& prefix, int total_samples, double total
   return all.update(prefix);  // one chunk: the whole prefix
 }
 
-CostBoundMonitor::CostBoundMonitor(int period, const ObjectiveSpec& objective,
-                                   std::span<const double> reference, const plant::Model& model,
-                                   const SimulationSettings& settings, double needed)
-    : RolloutMonitor(period),
-      objective_(objective),
-      reference_(reference),
-      bounds_(model, rollout_samples(settings),
-              (rollout_samples(settings) - 1) * settings.control_period, &objective),
-      needed_(needed) {}
-
-bool CostBoundMonitor::abandon(const Trace& trace) {
-  last_bound_ = scenario_cost_lower_bound(objective_, bounds_.update(trace), reference_);
-  return last_bound_ >= needed_;
-}
-
 BoundedCost bounded_cost(const ObjectiveSpec& objective, const SimulationSettings& settings,
                          std::span<const BoundedScenario> scenarios, double threshold, int period,
                          std::vector<RolloutResult>* results) {

@@ -85,7 +85,7 @@ struct EvaluationStats {
   /// Never started because the candidate was already pruned. Always 0 since pruning runs a
   /// candidate's scenarios side by side (every one starts); kept for result.json's format.
   std::int64_t rollouts_skipped = 0;
-  double simulated_seconds = 0.0;           ///< sum of simulated time over rollouts
+  double simulated_seconds = 0.0;  ///< sum of simulated time over rollouts
   /// Time not simulated thanks to early stopping: failed, abandoned and skipped rollouts.
   double simulated_seconds_saved = 0.0;
 };

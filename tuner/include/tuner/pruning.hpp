@@ -18,7 +18,7 @@
 // all three aggregations. The result is a pure function of the candidate's own rollouts:
 // bit-identical for any thread count, and the tuned result equals an unpruned run (tested).
 //
-// Thread safety: pure functions; a CostBoundMonitor belongs to one rollout.
+// Thread safety: pure functions; a MetricBoundAccumulator belongs to one rollout.
 #pragma once
 
 #include <array>
@@ -84,23 +84,9 @@ class MetricBoundAccumulator {
   Metrics bounds_;
 };
 
-/// Monitor that abandons a rollout once scenario_cost_lower_bound() >= `needed`; the last bound
-/// it computed is kept in last_bound(). Its bounds come from a MetricBoundAccumulator over the
-/// objective's metric groups.
-class CostBoundMonitor final : public RolloutMonitor {
- public:
-  CostBoundMonitor(int period, const ObjectiveSpec& objective, std::span<const double> reference,
-                   const plant::Model& model, const SimulationSettings& settings, double needed);
-  bool abandon(const Trace& trace) override;
-  double last_bound() const { return last_bound_; }
-
- private:
-  const ObjectiveSpec& objective_;
-  std::span<const double> reference_;
-  MetricBoundAccumulator bounds_;
-  double needed_;
-  double last_bound_ = 0.0;
-};
+/// Periods per rollout in which the evaluator advances a candidate's scenarios (bounded_cost()'s
+/// `period` = rollout_samples() / kPrunePeriods: 50 samples at 2 s and 1 kHz).
+constexpr int kPrunePeriods = 40;
 
 /// One scenario of a candidate under bounded_cost(): its rollout (constructed, not yet
 /// advanced), its true plant and its scenario_cost() reference values.
