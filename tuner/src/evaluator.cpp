@@ -311,11 +311,6 @@ void Evaluator::evaluate(const Eigen::MatrixXd& X, std::uint64_t run, std::uint6
       st.simulated_seconds_saved += std::max(0.0, pb.simulation.duration - r.stop_time);
     }
   };
-  auto count_candidate = [&](int skipped) {
-    ++st.candidates;
-    st.rollouts_skipped += skipped;
-    st.simulated_seconds_saved += skipped * pb.simulation.duration;
-  };
   if (prune_above != nullptr && prune_above->size() != n)
     throw std::invalid_argument("evaluate: prune_above has " + std::to_string(prune_above->size()) +
                                 " values for " + std::to_string(n) + " candidates");
@@ -355,7 +350,7 @@ void Evaluator::evaluate(const Eigen::MatrixXd& X, std::uint64_t run, std::uint6
     for (int i = 0; i < n; ++i) {
       const Outcome& o = out[static_cast<size_t>(i)];
       for (const RolloutResult& r : o.results) count(r);
-      count_candidate(ns - static_cast<int>(o.results.size()));
+      ++st.candidates;  // every scenario started: rollouts_skipped stays 0
       (*costs)(i) = o.cost;
     }
     add_stats(&stats_, batch_stats_);
@@ -372,7 +367,7 @@ void Evaluator::evaluate(const Eigen::MatrixXd& X, std::uint64_t run, std::uint6
       count(r);
     }
     (*costs)(i) = aggregate_costs(pb.objective, per);
-    count_candidate(0);
+    ++st.candidates;
   }
   add_stats(&stats_, batch_stats_);
 }
