@@ -14,6 +14,7 @@
 #include "plant/kinematics.hpp"
 #include "plant/trig.hpp"
 #include "small_vec.hpp"
+#include "static_links.hpp"
 
 namespace plant {
 namespace {
@@ -23,6 +24,7 @@ using detail::Sym3;
 using detail::sym3;
 using detail::V3;
 using detail::v3;
+using detail::with_links;
 using Vec3 = Eigen::Vector3d;
 using Mat3 = Eigen::Matrix3d;
 
@@ -74,12 +76,20 @@ inline void merge(Composite& a, const Composite& b) {
 // needs, f_k = m_k z_k x (c_k - o_k) and n_k = I_k z_k about c_k, projected on the axis of
 // joint j <= k gives M_jk = z_j . (n_k + (c_k - o_j) x f_k). The base moves the whole robot
 // with the twist (v along x_B, w about z_B), mapped to the wheel rates by (kv, kw).
+// kFull = false: only the diagonal, into data.Mbar_diagonal (the same values, fewer products).
+template <int N, bool kFull>
 void mass_matrix_from_kinematics(const Model& model, Data& data) {
-  const int nv = model.nv(), n = model.num_links(), va = model.arm_v_offset();
+  constexpr int n = N;
+  const int nv = model.nv(), va = model.arm_v_offset();
   MatV& Mbar = data.Mbar;
-  Mbar.setZero(nv, nv);
-  std::array<Composite, kMaxArmLinks + 1> sub;  // sub[k]: links k..n-1 (0-based)
-  std::array<V3, kMaxArmLinks> f, nn, z, o;
+  VecV& diag = data.Mbar_diagonal;
+  if (kFull) {
+    Mbar.setZero(nv, nv);
+  } else {
+    diag.resize(nv);
+  }
+  std::array<Composite, N + 1> sub;  // sub[k]: links k..n-1 (0-based)
+  std::array<V3, N + 1> f, nn, z, o;
   for (int k = n - 1; k >= 0; --k) {
     Composite body{model.link(k).mass, v3(data.com[k]), sym3(data.inertia_B[k])};
     if (k + 1 < n) merge(body, sub[k + 1]);
@@ -90,10 +100,14 @@ void mass_matrix_from_kinematics(const Model& model, Data& data) {
     o[k] = v3(data.o[k]);
     f[k] = sub[k].m * cross(z[k], sub[k].c - o[k]);
     nn[k] = sub[k].I * z[k];
-    for (int j = 0; j <= k; ++j) {
+    for (int j = kFull ? 0 : k; j <= k; ++j) {
       const double e = dot(z[j], nn[k] + cross(sub[k].c - o[j], f[k]));
-      Mbar(va + j, va + k) = e;
-      Mbar(va + k, va + j) = e;
+      if (kFull) {
+        Mbar(va + j, va + k) = e;
+        Mbar(va + k, va + j) = e;
+      } else {
+        diag(va + k) = e;
+      }
     }
   }
   if (model.fixed_base()) return;
@@ -107,8 +121,15 @@ void mass_matrix_from_kinematics(const Model& model, Data& data) {
   const double Mvv = all.m, Mvw = -all.m * all.c.y;
   const double Mww = all.I.zz + all.m * (all.c.x * all.c.x + all.c.y * all.c.y);
   const double kv = br.kv, kw = br.kw;
-  Mbar(0, 0) = kv * kv * Mvv + 2 * kv * kw * Mvw + kw * kw * Mww + b.wheel_spin_inertia;
-  Mbar(1, 1) = kv * kv * Mvv - 2 * kv * kw * Mvw + kw * kw * Mww + b.wheel_spin_inertia;
+  const double M00 = kv * kv * Mvv + 2 * kv * kw * Mvw + kw * kw * Mww + b.wheel_spin_inertia;
+  const double M11 = kv * kv * Mvv - 2 * kv * kw * Mvw + kw * kw * Mww + b.wheel_spin_inertia;
+  if (!kFull) {
+    diag(0) = M00;
+    diag(1) = M11;
+    return;
+  }
+  Mbar(0, 0) = M00;
+  Mbar(1, 1) = M11;
   Mbar(0, 1) = Mbar(1, 0) = kv * kv * Mvv - kw * kw * Mww;
   // Base-arm coupling: wrench of subtree k for unit joint k motion, seen by the base twist.
   for (int k = 0; k < n; ++k) {
@@ -121,10 +142,11 @@ void mass_matrix_from_kinematics(const Model& model, Data& data) {
 
 // Newton-Euler recursion assuming arm_kinematics() has filled data for this q. kAccel = false:
 // eta_dot is taken as zero (h = Cbar eta + Gbar) and not read.
-template <bool kAccel>
+template <bool kAccel, int N>
 void rnea_from_kinematics(const Model& model, const Data& data, const VecV& eta,
                           const VecV* eta_dot, bool with_gravity, VecV& out) {
-  const int nv = model.nv(), n = model.num_links(), va = model.arm_v_offset();
+  constexpr int n = N;
+  const int nv = model.nv(), va = model.arm_v_offset();
   const BaseRates br = base_rates(model);
   out.resize(nv);
   auto acc = [&](int i) { return kAccel ? (*eta_dot)(i) : 0.0; };
@@ -163,8 +185,8 @@ void rnea_from_kinematics(const Model& model, const Data& data, const VecV& eta,
   }
   if (n > 0) {
     // Forward pass: angular velocity/acceleration and CoM accelerations of every link.
-    std::array<V3, kMaxArmLinks> F, N, c, z;
-    std::array<V3, kMaxArmLinks + 1> o;
+    std::array<V3, N + 1> F, Nm, c, z;
+    std::array<V3, N + 1> o;
     o[0] = v3(data.o[0]);
     V3 om{0.0, 0.0, w}, dom{0.0, 0.0, wd}, a = point_acc(o[0]);
     for (int i = 0; i < n; ++i) {
@@ -187,12 +209,12 @@ void rnea_from_kinematics(const Model& model, const Data& data, const VecV& eta,
       const V3 ac = a + cross(dom, rc) + dot(om, rc) * om - om2 * rc;
       const Sym3 I = sym3(data.inertia_B[i]);
       F[i] = model.link(i).mass * ac;
-      N[i] = I * dom + cross(om, I * om);
+      Nm[i] = I * dom + cross(om, I * om);
     }
     // Backward pass: wrench of links i..n about joint i's origin o[i].
     V3 f{0.0, 0.0, 0.0}, nn{0.0, 0.0, 0.0};
     for (int i = n - 1; i >= 0; --i) {
-      nn = nn + N[i] + cross(c[i] - o[i], F[i]) + cross(o[i + 1] - o[i], f);
+      nn = nn + Nm[i] + cross(c[i] - o[i], F[i]) + cross(o[i + 1] - o[i], f);
       f += F[i];
       out(va + i) = dot(nn, z[i]);
     }
@@ -203,6 +225,20 @@ void rnea_from_kinematics(const Model& model, const Data& data, const VecV& eta,
     out(0) = br.kv * Fx + br.kw * Nz + spin[0];
     out(1) = br.kv * Fx - br.kw * Nz + spin[1];
   }
+}
+
+template <bool kFull = true>
+void mass_matrix_from_kinematics(const Model& model, Data& data) {
+  with_links(model.num_links(),
+             [&](auto N) { mass_matrix_from_kinematics<decltype(N)::value, kFull>(model, data); });
+}
+
+template <bool kAccel>
+void rnea_from_kinematics(const Model& model, const Data& data, const VecV& eta,
+                          const VecV* eta_dot, bool with_gravity, VecV& out) {
+  with_links(model.num_links(), [&](auto N) {
+    rnea_from_kinematics<kAccel, decltype(N)::value>(model, data, eta, eta_dot, with_gravity, out);
+  });
 }
 
 // Solves A x = b for a small symmetric positive definite A by A = L D L' (L unit lower
@@ -266,6 +302,13 @@ const MatV& reduced_mass_matrix(const Model& model, Data& data, const VecQ& q) {
   arm_kinematics(model, data, q);
   mass_matrix_from_kinematics(model, data);
   return data.Mbar;
+}
+
+const VecV& reduced_mass_diagonal(const Model& model, Data& data, const VecQ& q) {
+  check_size("reduced_mass_diagonal: q", q.size(), model.nq());
+  arm_kinematics(model, data, q);
+  mass_matrix_from_kinematics<false>(model, data);
+  return data.Mbar_diagonal;
 }
 
 const VecV& inverse_dynamics(const Model& model, Data& data, const VecQ& q, const VecV& eta,
