@@ -14,7 +14,6 @@
 #include "plant/kinematics.hpp"
 #include "plant/trig.hpp"
 #include "small_vec.hpp"
-#include "static_links.hpp"
 
 namespace plant {
 namespace {
@@ -24,7 +23,6 @@ using detail::Sym3;
 using detail::sym3;
 using detail::V3;
 using detail::v3;
-using detail::with_links;
 using Vec3 = Eigen::Vector3d;
 using Mat3 = Eigen::Matrix3d;
 
@@ -77,10 +75,9 @@ inline void merge(Composite& a, const Composite& b) {
 // joint j <= k gives M_jk = z_j . (n_k + (c_k - o_j) x f_k). The base moves the whole robot
 // with the twist (v along x_B, w about z_B), mapped to the wheel rates by (kv, kw).
 // kFull = false: only the diagonal, into data.Mbar_diagonal (the same values, fewer products).
-template <int N, bool kFull>
+template <bool kFull = true>
 void mass_matrix_from_kinematics(const Model& model, Data& data) {
-  constexpr int n = N;
-  const int nv = model.nv(), va = model.arm_v_offset();
+  const int nv = model.nv(), n = model.num_links(), va = model.arm_v_offset();
   MatV& Mbar = data.Mbar;
   VecV& diag = data.Mbar_diagonal;
   if (kFull) {
@@ -88,8 +85,8 @@ void mass_matrix_from_kinematics(const Model& model, Data& data) {
   } else {
     diag.resize(nv);
   }
-  std::array<Composite, N + 1> sub;  // sub[k]: links k..n-1 (0-based)
-  std::array<V3, N + 1> f, nn, z, o;
+  std::array<Composite, kMaxArmLinks + 1> sub;  // sub[k]: links k..n-1 (0-based)
+  std::array<V3, kMaxArmLinks> f, nn, z, o;
   for (int k = n - 1; k >= 0; --k) {
     Composite body{model.link(k).mass, v3(data.com[k]), sym3(data.inertia_B[k])};
     if (k + 1 < n) merge(body, sub[k + 1]);
@@ -142,11 +139,10 @@ void mass_matrix_from_kinematics(const Model& model, Data& data) {
 
 // Newton-Euler recursion assuming arm_kinematics() has filled data for this q. kAccel = false:
 // eta_dot is taken as zero (h = Cbar eta + Gbar) and not read.
-template <bool kAccel, int N>
+template <bool kAccel>
 void rnea_from_kinematics(const Model& model, const Data& data, const VecV& eta,
                           const VecV* eta_dot, bool with_gravity, VecV& out) {
-  constexpr int n = N;
-  const int nv = model.nv(), va = model.arm_v_offset();
+  const int nv = model.nv(), n = model.num_links(), va = model.arm_v_offset();
   const BaseRates br = base_rates(model);
   out.resize(nv);
   auto acc = [&](int i) { return kAccel ? (*eta_dot)(i) : 0.0; };
@@ -185,8 +181,8 @@ void rnea_from_kinematics(const Model& model, const Data& data, const VecV& eta,
   }
   if (n > 0) {
     // Forward pass: angular velocity/acceleration and CoM accelerations of every link.
-    std::array<V3, N + 1> F, Nm, c, z;
-    std::array<V3, N + 1> o;
+    std::array<V3, kMaxArmLinks> F, N, c, z;
+    std::array<V3, kMaxArmLinks + 1> o;
     o[0] = v3(data.o[0]);
     V3 om{0.0, 0.0, w}, dom{0.0, 0.0, wd}, a = point_acc(o[0]);
     for (int i = 0; i < n; ++i) {
@@ -209,12 +205,12 @@ void rnea_from_kinematics(const Model& model, const Data& data, const VecV& eta,
       const V3 ac = a + cross(dom, rc) + dot(om, rc) * om - om2 * rc;
       const Sym3 I = sym3(data.inertia_B[i]);
       F[i] = model.link(i).mass * ac;
-      Nm[i] = I * dom + cross(om, I * om);
+      N[i] = I * dom + cross(om, I * om);
     }
     // Backward pass: wrench of links i..n about joint i's origin o[i].
     V3 f{0.0, 0.0, 0.0}, nn{0.0, 0.0, 0.0};
     for (int i = n - 1; i >= 0; --i) {
-      nn = nn + Nm[i] + cross(c[i] - o[i], F[i]) + cross(o[i + 1] - o[i], f);
+      nn = nn + N[i] + cross(c[i] - o[i], F[i]) + cross(o[i + 1] - o[i], f);
       f += F[i];
       out(va + i) = dot(nn, z[i]);
     }
@@ -225,20 +221,6 @@ void rnea_from_kinematics(const Model& model, const Data& data, const VecV& eta,
     out(0) = br.kv * Fx + br.kw * Nz + spin[0];
     out(1) = br.kv * Fx - br.kw * Nz + spin[1];
   }
-}
-
-template <bool kFull = true>
-void mass_matrix_from_kinematics(const Model& model, Data& data) {
-  with_links(model.num_links(),
-             [&](auto N) { mass_matrix_from_kinematics<decltype(N)::value, kFull>(model, data); });
-}
-
-template <bool kAccel>
-void rnea_from_kinematics(const Model& model, const Data& data, const VecV& eta,
-                          const VecV* eta_dot, bool with_gravity, VecV& out) {
-  with_links(model.num_links(), [&](auto N) {
-    rnea_from_kinematics<kAccel, decltype(N)::value>(model, data, eta, eta_dot, with_gravity, out);
-  });
 }
 
 // Solves A x = b for a small symmetric positive definite A by A = L D L' (L unit lower

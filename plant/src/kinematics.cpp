@@ -8,7 +8,6 @@
 #include "kinematics_impl.hpp"
 #include "plant/trig.hpp"
 #include "small_vec.hpp"
-#include "static_links.hpp"
 
 namespace plant {
 
@@ -19,12 +18,11 @@ void check_size(const char* what, Eigen::Index got, Eigen::Index expected) {
   }
 }
 
-namespace {
-
-template <int N>
-void arm_kinematics_n(const Model& model, Data& data, const double* qa) {
-  constexpr int n = N;
-  detail::arm_frames<double, N>(model, qa, data.R.data(), data.o.data());
+void arm_kinematics(const Model& model, Data& data, const VecQ& q) {
+  const int n = model.num_links();
+  const double* qa = q.data() + model.arm_q_offset();
+  if (data.kinematics_valid && std::equal(qa, qa + n, data.kinematics_q.begin())) return;
+  detail::arm_frames<double>(model, qa, data.R.data(), data.o.data());
   for (int i = 0; i < n; ++i) {
     const DhLink& l = model.link(i);
     data.com[i] = data.o[i + 1] + data.R[i + 1] * l.com;
@@ -44,15 +42,6 @@ void arm_kinematics_n(const Model& model, Data& data, const double* qa) {
       data.inertia_B[i] = R * I * R.transpose();
     }
   }
-}
-
-}  // namespace
-
-void arm_kinematics(const Model& model, Data& data, const VecQ& q) {
-  const int n = model.num_links();
-  const double* qa = q.data() + model.arm_q_offset();
-  if (data.kinematics_valid && std::equal(qa, qa + n, data.kinematics_q.begin())) return;
-  detail::with_links(n, [&](auto N) { arm_kinematics_n<decltype(N)::value>(model, data, qa); });
   std::copy(qa, qa + n, data.kinematics_q.begin());
   data.kinematics_valid = true;
 }

@@ -22,10 +22,9 @@ using Vec3 = Eigen::Matrix<S, 3, 1>;
 /// Rx(alpha), i.e. rotation Rz(theta) Rx(alpha) and offset p = (a cos theta, a sin theta, d).
 /// It is applied column by column rather than as a 3x3 product (same result, a third of the
 /// arithmetic): R Rz(theta) mixes the first two columns of R, R Rx(alpha) the last two, and
-/// R p = a (R Rz)_x + d r_z. N >= 0: the model's link count, known at compile time.
-template <typename S, int N = -1>
+/// R p = a (R Rz)_x + d r_z.
+template <typename S>
 void arm_frames(const Model& model, const S* q_arm, Mat3<S>* R, Vec3<S>* o) {
-  const int n = N >= 0 ? N : model.num_links();
   using std::cos;
   using std::sin;
   R[0] = model.mount().linear().template cast<S>();
@@ -33,7 +32,7 @@ void arm_frames(const Model& model, const S* q_arm, Mat3<S>* R, Vec3<S>* o) {
   // Every joint's sine and cosine first: they are independent, so the processor overlaps their
   // evaluation instead of waiting for each inside the chain product.
   S cth[kMaxArmLinks], sth[kMaxArmLinks];
-  for (int i = 0; i < n; ++i) {
+  for (int i = 0; i < model.num_links(); ++i) {
     const S th = q_arm[i] + S(model.link(i).theta_offset);
     if constexpr (std::is_same_v<S, double>) {
       sin_cos(th, &sth[i], &cth[i]);
@@ -42,7 +41,7 @@ void arm_frames(const Model& model, const S* q_arm, Mat3<S>* R, Vec3<S>* o) {
       sth[i] = sin(th);
     }
   }
-  for (int i = 0; i < n; ++i) {
+  for (int i = 0; i < model.num_links(); ++i) {
     const DhLink& l = model.link(i);
     const S& ct = cth[i];
     const S& st = sth[i];

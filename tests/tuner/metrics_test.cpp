@@ -406,32 +406,6 @@ TEST(MetricsValidation, SizeAndTimeErrorsNameTheArgument) {
             "path_errors: heading_ref: expected 3 samples, got 2");
 }
 
-TEST(MetricsValidation, ValidatedTimeAxisSkipsOnlyItsOwnSpanWhileItLives) {
-  const std::vector<double> t = {0.0, 0.1, 0.2};
-  const std::vector<double> e = {1.0, 2.0, 3.0};
-  EXPECT_THROW(ValidatedTimeAxis("caller", std::vector<double>{0.0, 0.2, 0.1}),
-               std::invalid_argument);
-  std::vector<double> bad = {0.0, 0.2, 0.2};
-  {
-    const ValidatedTimeAxis guard("caller", t);
-    EXPECT_DOUBLE_EQ(iae(t, e), 0.4);
-    // Another span is still checked inside the guard's scope.
-    EXPECT_THROW(iae(bad, e), std::invalid_argument);
-    {
-      const std::vector<double> t2 = {0.0, 1.0, 2.0};
-      const ValidatedTimeAxis inner("caller", t2);
-      EXPECT_DOUBLE_EQ(iae(t2, e), 4.0);
-      EXPECT_THROW(iae(bad, e), std::invalid_argument);
-    }
-    EXPECT_DOUBLE_EQ(iae(t, e), 0.4);
-  }
-  // After the guard: the same buffer, now made invalid, is checked again.
-  std::vector<double> reused = t;
-  { const ValidatedTimeAxis guard("caller", reused); }
-  reused[2] = 0.05;
-  EXPECT_THROW(iae(reused, e), std::invalid_argument);
-}
-
 TEST(MetricsRegistry, NamesAreUniqueSnakeCaseAndDocumented) {
   const auto registry = metric_registry();
   std::set<std::string_view> names;

@@ -40,14 +40,8 @@ void check_not_empty(std::string_view function, std::string_view argument, std::
   fail(function, os.str());
 }
 
-// The time axis a ValidatedTimeAxis of this thread has checked (empty: none).
-thread_local std::span<const double> validated_time;
-
 /// t: at least two finite, strictly increasing samples.
 void check_time(std::string_view function, std::span<const double> t) {
-  if (t.data() == validated_time.data() && t.size() == validated_time.size() && t.size() >= 2) {
-    return;
-  }
   if (t.size() < 2) {
     std::ostringstream os;
     os << "t: expected at least 2 samples, got " << t.size();
@@ -115,16 +109,6 @@ double crossing_time(std::span<const double> t, std::span<const double> v, std::
 }
 
 }  // namespace
-
-ValidatedTimeAxis::ValidatedTimeAxis(std::string_view function, std::span<const double> t)
-    : previous_(validated_time) {
-  check_time(function, t);
-  validated_time = t;
-}
-
-ValidatedTimeAxis::~ValidatedTimeAxis() {
-  validated_time = previous_;
-}
 
 // ---------------------------------------------------------------------------------------------
 

@@ -609,7 +609,6 @@ Metrics compute_metrics(const Trace& tr, const plant::Model& model,
   }
   const auto n = static_cast<size_t>(N);
   const std::span<const double> t = tr.time();
-  const ValidatedTimeAxis checked("compute_metrics", t);  // once, not once per metric
   const double t_end = t.back();
   m.duration = t_end - t.front();
   const bool mobile = !model.fixed_base();

@@ -16,8 +16,7 @@
 //    which an objective should treat as a failed rollout. `t` must be finite.
 //  - Functions do not depend on any trace layout; pass contiguous spans of one channel.
 //
-// Thread safety: every function is pure (no shared state) and may be called concurrently
-// (ValidatedTimeAxis is per thread).
+// Thread safety: every function is pure (no shared state) and may be called concurrently.
 #pragma once
 
 #include <Eigen/Core>
@@ -190,22 +189,5 @@ std::span<const MetricInfo> metric_registry();
 
 /// The entry named `name`, or nullptr if there is none.
 const MetricInfo* find_metric(std::string_view name);
-
-// ---------------------------------------------------------------------------------------------
-/// Validates a time axis once (throws std::invalid_argument as the metrics do, naming
-/// `function`) and, while the guard lives, lets the metric functions called on this thread with
-/// the same span (same data pointer and size) skip re-validating it. For callers that compute
-/// many metrics of one trace (tuner::compute_metrics: ~30 metrics, the checks were 1.5 % of a
-/// rollout). The samples must not change while the guard lives. Not copyable; guards nest.
-class ValidatedTimeAxis {
- public:
-  ValidatedTimeAxis(std::string_view function, std::span<const double> t);
-  ~ValidatedTimeAxis();
-  ValidatedTimeAxis(const ValidatedTimeAxis&) = delete;
-  ValidatedTimeAxis& operator=(const ValidatedTimeAxis&) = delete;
-
- private:
-  std::span<const double> previous_;
-};
 
 }  // namespace tuner
