@@ -122,9 +122,8 @@ void FosmcController::control_law(ControllerState& base, const ControlInput& in,
   const RbfOptions& ro = settings_.rbf;
   const RbfSettings rs = rbf ? rbf_settings() : RbfSettings{};
   const bool seed = settings_.surface == SlidingSurface::kSeed;
-  // The diagonal of Mbar_nom scales the network output (and, as an option, the switching
-  // gain) before the equivalent control: compute it once, and only the diagonal.
-  const plant::VecV& M = plant::reduced_mass_diagonal(nominal_, st.nominal_data, in.q);
+  // Mbar_nom is needed for the gain scaling before the equivalent control: compute it once.
+  const plant::MatV& M = plant::reduced_mass_matrix(nominal_, st.nominal_data, in.q);
   for (int c = 0; c < nv; ++c) {
     FosmcChannel& ch = st.channels[static_cast<size_t>(c)];
     const bool wheel = is_wheel(c);
@@ -144,7 +143,7 @@ void FosmcController::control_law(ControllerState& base, const ControlInput& in,
     st.sliding(c) = s;
     double f_hat = 0.0, k_eff = k;
     if (rbf) {
-      st.rbf_output_scale(c) = M(c) * ro.output_scale;
+      st.rbf_output_scale(c) = M(c, c) * ro.output_scale;
       if (ro.input == RbfInput::kSlidingVariable) {
         st.rbf_input(0, c) = s / ro.input_scale;
         f_hat = st.rbf_output_scale(c) * output(ch.rbf_params, ch.rbf, st.rbf_input(0, c));
@@ -156,7 +155,7 @@ void FosmcController::control_law(ControllerState& base, const ControlInput& in,
       }
       adapt(rs, ch.rbf, s / ro.input_scale, settings_.control_period);
       if (ro.scales_switching_gain) {
-        k_eff = k + std::abs(f_hat) / M(c);
+        k_eff = k + std::abs(f_hat) / M(c, c);
         f_hat = 0.0;
       }
     }

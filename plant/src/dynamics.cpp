@@ -74,17 +74,10 @@ inline void merge(Composite& a, const Composite& b) {
 // needs, f_k = m_k z_k x (c_k - o_k) and n_k = I_k z_k about c_k, projected on the axis of
 // joint j <= k gives M_jk = z_j . (n_k + (c_k - o_j) x f_k). The base moves the whole robot
 // with the twist (v along x_B, w about z_B), mapped to the wheel rates by (kv, kw).
-// kFull = false: only the diagonal, into data.Mbar_diagonal (the same values, fewer products).
-template <bool kFull = true>
 void mass_matrix_from_kinematics(const Model& model, Data& data) {
   const int nv = model.nv(), n = model.num_links(), va = model.arm_v_offset();
   MatV& Mbar = data.Mbar;
-  VecV& diag = data.Mbar_diagonal;
-  if (kFull) {
-    Mbar.setZero(nv, nv);
-  } else {
-    diag.resize(nv);
-  }
+  Mbar.setZero(nv, nv);
   std::array<Composite, kMaxArmLinks + 1> sub;  // sub[k]: links k..n-1 (0-based)
   std::array<V3, kMaxArmLinks> f, nn, z, o;
   for (int k = n - 1; k >= 0; --k) {
@@ -97,14 +90,10 @@ void mass_matrix_from_kinematics(const Model& model, Data& data) {
     o[k] = v3(data.o[k]);
     f[k] = sub[k].m * cross(z[k], sub[k].c - o[k]);
     nn[k] = sub[k].I * z[k];
-    for (int j = kFull ? 0 : k; j <= k; ++j) {
+    for (int j = 0; j <= k; ++j) {
       const double e = dot(z[j], nn[k] + cross(sub[k].c - o[j], f[k]));
-      if (kFull) {
-        Mbar(va + j, va + k) = e;
-        Mbar(va + k, va + j) = e;
-      } else {
-        diag(va + k) = e;
-      }
+      Mbar(va + j, va + k) = e;
+      Mbar(va + k, va + j) = e;
     }
   }
   if (model.fixed_base()) return;
@@ -118,15 +107,8 @@ void mass_matrix_from_kinematics(const Model& model, Data& data) {
   const double Mvv = all.m, Mvw = -all.m * all.c.y;
   const double Mww = all.I.zz + all.m * (all.c.x * all.c.x + all.c.y * all.c.y);
   const double kv = br.kv, kw = br.kw;
-  const double M00 = kv * kv * Mvv + 2 * kv * kw * Mvw + kw * kw * Mww + b.wheel_spin_inertia;
-  const double M11 = kv * kv * Mvv - 2 * kv * kw * Mvw + kw * kw * Mww + b.wheel_spin_inertia;
-  if (!kFull) {
-    diag(0) = M00;
-    diag(1) = M11;
-    return;
-  }
-  Mbar(0, 0) = M00;
-  Mbar(1, 1) = M11;
+  Mbar(0, 0) = kv * kv * Mvv + 2 * kv * kw * Mvw + kw * kw * Mww + b.wheel_spin_inertia;
+  Mbar(1, 1) = kv * kv * Mvv - 2 * kv * kw * Mvw + kw * kw * Mww + b.wheel_spin_inertia;
   Mbar(0, 1) = Mbar(1, 0) = kv * kv * Mvv - kw * kw * Mww;
   // Base-arm coupling: wrench of subtree k for unit joint k motion, seen by the base twist.
   for (int k = 0; k < n; ++k) {
@@ -284,13 +266,6 @@ const MatV& reduced_mass_matrix(const Model& model, Data& data, const VecQ& q) {
   arm_kinematics(model, data, q);
   mass_matrix_from_kinematics(model, data);
   return data.Mbar;
-}
-
-const VecV& reduced_mass_diagonal(const Model& model, Data& data, const VecQ& q) {
-  check_size("reduced_mass_diagonal: q", q.size(), model.nq());
-  arm_kinematics(model, data, q);
-  mass_matrix_from_kinematics<false>(model, data);
-  return data.Mbar_diagonal;
 }
 
 const VecV& inverse_dynamics(const Model& model, Data& data, const VecQ& q, const VecV& eta,

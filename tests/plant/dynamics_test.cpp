@@ -79,7 +79,7 @@ std::vector<Model> test_models() {
   return ms;
 }
 
-TEST(Dynamics, ReducedMassMatrixIsSymmetricPositiveDefiniteAndItsDiagonalPathAgrees) {
+TEST(Dynamics, ReducedMassMatrixIsSymmetricPositiveDefinite) {
   common::Rng rng(1);
   for (const Model& m : test_models()) {
     Data data(m);
@@ -92,11 +92,6 @@ TEST(Dynamics, ReducedMassMatrixIsSymmetricPositiveDefiniteAndItsDiagonalPathAgr
       const Eigen::MatrixXd Md = M;
       Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Md);
       EXPECT_GT(es.eigenvalues().minCoeff(), 0.0) << m.description().name;
-      // The diagonal-only path gives the same entries, bit for bit, from a fresh Data.
-      Data fresh(m);
-      const VecV d = reduced_mass_diagonal(m, fresh, q);
-      ASSERT_EQ(d.size(), m.nv());
-      for (int i = 0; i < m.nv(); ++i) EXPECT_EQ(d(i), M(i, i)) << m.description().name;
     }
   }
 }

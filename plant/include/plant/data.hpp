@@ -31,16 +31,15 @@ struct Data {
   Eigen::Matrix3d base_inertia = Eigen::Matrix3d::Zero();
 
   // --- Dynamics results. ---
-  MatV Mbar;           ///< Reduced mass matrix S'MS (nv x nv), kg m^2.
-  VecV Mbar_diagonal;  ///< Its diagonal (nv), from reduced_mass_diagonal(), kg m^2.
-  VecV h;              ///< Cbar eta + Gbar (nv), N m.
-  VecV tau_id;         ///< Last inverse-dynamics result (nv), N m.
-  VecV tau_friction;   ///< Friction torques of the last forward-dynamics call (nv), N m.
-  VecV tau_applied;    ///< Saturated actuator torques of the last call (nv), N m.
-  VecV tau_external;   ///< Generalised external forces of the last call (nv), N m.
-  VecV eta_dot;        ///< Last forward-dynamics result (nv).
-  MatV M_factor;       ///< Mbar = L D L' of the last forward-dynamics call: D on the diagonal,
-                       ///< the unit lower triangular L below it (the upper part is not set).
+  MatV Mbar;          ///< Reduced mass matrix S'MS (nv x nv), kg m^2.
+  VecV h;             ///< Cbar eta + Gbar (nv), N m.
+  VecV tau_id;        ///< Last inverse-dynamics result (nv), N m.
+  VecV tau_friction;  ///< Friction torques of the last forward-dynamics call (nv), N m.
+  VecV tau_applied;   ///< Saturated actuator torques of the last call (nv), N m.
+  VecV tau_external;  ///< Generalised external forces of the last call (nv), N m.
+  VecV eta_dot;       ///< Last forward-dynamics result (nv).
+  MatV M_factor;      ///< Mbar = L D L' of the last forward-dynamics call: D on the diagonal,
+                      ///< the unit lower triangular L below it (the upper part is not set).
 
   // --- Integrator stages (RK4). ---
   std::array<VecQ, 4> kq;

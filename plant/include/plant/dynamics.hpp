@@ -34,11 +34,6 @@ namespace plant {
 /// the base frame (Mbar does not depend on x, y, phi or the wheel angles). Seed eq. 16.
 const MatV& reduced_mass_matrix(const Model& model, Data& data, const VecQ& q);
 
-/// The diagonal of Mbar(q) (nv) into data.Mbar_diagonal: bit-identical to the diagonal of
-/// reduced_mass_matrix(), without computing the off-diagonal entries (for controllers that
-/// scale per-channel gains by Mbar_ii).
-const VecV& reduced_mass_diagonal(const Model& model, Data& data, const VecQ& q);
-
 /// Reduced inverse dynamics S' tau_full = Mbar eta_dot + Cbar eta + [Gbar if with_gravity]
 /// (nv) by a Newton-Euler recursion. Result in data.tau_id.
 const VecV& inverse_dynamics(const Model& model, Data& data, const VecQ& q, const VecV& eta,
