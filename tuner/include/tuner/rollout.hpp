@@ -111,7 +111,8 @@ enum class StopReason {
   kStateOutOfBounds,  ///< base error, joint error or velocity beyond the bounds
   kNonFinite,         ///< NaN/inf in the state or the command
   kSaturation,        ///< a channel saturated longer than max_saturation_time
-  kAbandoned          ///< stopped by a RolloutMonitor (its cost cannot beat a threshold)
+  kAbandoned          ///< stopped by RolloutRun::abandon() or a RolloutMonitor (pruning: its cost
+                      ///< cannot beat a threshold)
 };
 std::string to_string(StopReason reason);
 
