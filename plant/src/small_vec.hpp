@@ -1,5 +1,6 @@
 // Private: 3-vectors and symmetric 3x3 matrices as plain scalars, for the inner loops of the
-// recursive dynamics (dynamics.cpp).
+// recursive dynamics (dynamics.cpp). Generic over the scalar S: double for one state, Lane2
+// (lane2.hpp) for two states evaluated side by side with the same arithmetic.
 //
 // Why not Eigen::Vector3d there: at size 3 Eigen (and GCC's vectoriser) mix 8-byte and 16-byte
 // accesses to the same temporaries, e.g. a cross product written as three scalars and read back
@@ -15,9 +16,11 @@
 
 namespace plant::detail {
 
-struct V3 {
-  double x, y, z;
+template <typename S>
+struct V3T {
+  S x, y, z;
 };
+using V3 = V3T<double>;
 
 inline V3 v3(const Eigen::Vector3d& v) {
   return {v.x(), v.y(), v.z()};
@@ -26,42 +29,53 @@ inline V3 column(const Eigen::Matrix3d& R, int j) {
   return {R(0, j), R(1, j), R(2, j)};
 }
 
-inline V3 operator+(const V3& a, const V3& b) {
+template <typename S>
+inline V3T<S> operator+(const V3T<S>& a, const V3T<S>& b) {
   return {a.x + b.x, a.y + b.y, a.z + b.z};
 }
-inline V3 operator-(const V3& a, const V3& b) {
+template <typename S>
+inline V3T<S> operator-(const V3T<S>& a, const V3T<S>& b) {
   return {a.x - b.x, a.y - b.y, a.z - b.z};
 }
-inline V3 operator*(double s, const V3& a) {
+template <typename S>
+inline V3T<S> operator*(S s, const V3T<S>& a) {
   return {s * a.x, s * a.y, s * a.z};
 }
-inline V3& operator+=(V3& a, const V3& b) {
+template <typename S>
+inline V3T<S>& operator+=(V3T<S>& a, const V3T<S>& b) {
   return a = a + b;
 }
-inline double dot(const V3& a, const V3& b) {
+template <typename S>
+inline S dot(const V3T<S>& a, const V3T<S>& b) {
   return a.x * b.x + a.y * b.y + a.z * b.z;
 }
-inline V3 cross(const V3& a, const V3& b) {
+template <typename S>
+inline V3T<S> cross(const V3T<S>& a, const V3T<S>& b) {
   return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
 
 /// Symmetric 3x3 matrix (inertia tensors), six stored entries.
-struct Sym3 {
-  double xx, yy, zz, xy, xz, yz;
+template <typename S>
+struct Sym3T {
+  S xx, yy, zz, xy, xz, yz;
 };
+using Sym3 = Sym3T<double>;
 
 inline Sym3 sym3(const Eigen::Matrix3d& I) {
   return {I(0, 0), I(1, 1), I(2, 2), I(0, 1), I(0, 2), I(1, 2)};
 }
-inline V3 operator*(const Sym3& I, const V3& v) {
+template <typename S>
+inline V3T<S> operator*(const Sym3T<S>& I, const V3T<S>& v) {
   return {I.xx * v.x + I.xy * v.y + I.xz * v.z, I.xy * v.x + I.yy * v.y + I.yz * v.z,
           I.xz * v.x + I.yz * v.y + I.zz * v.z};
 }
-inline Sym3 operator+(const Sym3& a, const Sym3& b) {
+template <typename S>
+inline Sym3T<S> operator+(const Sym3T<S>& a, const Sym3T<S>& b) {
   return {a.xx + b.xx, a.yy + b.yy, a.zz + b.zz, a.xy + b.xy, a.xz + b.xz, a.yz + b.yz};
 }
 /// m (|r|^2 1 - r r'): the parallel-axis term of a mass m at offset r.
-inline Sym3 parallel_axis(double m, const V3& r) {
+template <typename S>
+inline Sym3T<S> parallel_axis(S m, const V3T<S>& r) {
   return {m * (r.y * r.y + r.z * r.z),
           m * (r.x * r.x + r.z * r.z),
           m * (r.x * r.x + r.y * r.y),

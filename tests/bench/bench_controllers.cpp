@@ -154,6 +154,48 @@ void BM_RbfFosmcRollout2sRk4PruningMonitor(benchmark::State& st) {
 }
 BENCHMARK(BM_RbfFosmcRollout2sRk4PruningMonitor)->Unit(benchmark::kMillisecond);
 
+// Two scenarios of one candidate (nominal and the seed's unknown 300 g payload) under the
+// pruning evaluator's bounded_cost(), as above: range(0) = 0 runs them one at a time (two
+// calls), 1 in one call, which advances them side by side (advance_pair(): both plants'
+// dynamics in SIMD lanes). Time per iteration is for both rollouts; the counter
+// ms_per_rollout is half of it.
+void BM_RbfFosmcTwoScenarios2sRk4(benchmark::State& st) {
+  controllers::ControllerSettings cs;
+  cs.rbf.enabled = true;
+  const auto c = controllers::make_controller("fosmc", model(), cs);
+  const controllers::Params p = c->default_params();
+  const tuner::SimulationSettings sim;
+  tuner::Scenario sc[2];
+  sc[1].payload_mass = 0.3;
+  const plant::Model truth[2] = {tuner::scenario_plant(model(), sc[0]),
+                                 tuner::scenario_plant(model(), sc[1])};
+  const tuner::PreparedReference ref =
+      tuner::prepare_reference(model(), tuner::default_reference(), sim);
+  const tuner::ObjectiveSpec objective;
+  const int period = tuner::rollout_samples(sim) / tuner::kPrunePeriods;
+  tuner::Trace trace[2];
+  std::vector<tuner::RolloutResult> results;
+  const bool together = st.range(0) == 1;
+  for (auto _ : st) {
+    tuner::RolloutRun r0(truth[0], *c, p, sc[0], ref, sim, trace[0], false);
+    tuner::RolloutRun r1(truth[1], *c, p, sc[1], ref, sim, trace[1], false);
+    const tuner::BoundedScenario both[2] = {{&r0, &truth[0], {}}, {&r1, &truth[1], {}}};
+    if (together) {
+      benchmark::DoNotOptimize(
+          tuner::bounded_cost(objective, sim, {both, 2}, 1e300, period, &results).cost);
+    } else {
+      for (const tuner::BoundedScenario& one : both) {
+        benchmark::DoNotOptimize(
+            tuner::bounded_cost(objective, sim, {&one, 1}, 1e300, period, &results).cost);
+      }
+    }
+  }
+  st.counters["ms_per_rollout"] =
+      benchmark::Counter(2e-3 * static_cast<double>(st.iterations()),
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_RbfFosmcTwoScenarios2sRk4)->Unit(benchmark::kMillisecond)->Arg(0)->Arg(1);
+
 void BM_RbfFosmcRollout2sSemiImplicitEuler(benchmark::State& st) {
   rbf_fosmc_rollout(st, plant::Integrator::kSemiImplicitEuler);
 }

@@ -29,6 +29,40 @@ void BM_ForwardDynamics(benchmark::State& st) {
 }
 BENCHMARK(BM_ForwardDynamics);
 
+// Two different states per iteration: forward_dynamics() twice (TwoStates) against one
+// forward_dynamics_pair() (Pair), side by side.
+template <bool kPair>
+void two_states(benchmark::State& st) {
+  const plant::Model m(plant::default_description());
+  plant::Data d0(m), d1(m);
+  plant::State s0 = moving_state(m), s1 = moving_state(m);
+  s1.q(6) += 0.3;
+  s1.eta *= -0.5;
+  const plant::VecV tau = plant::VecV::Constant(m.nv(), 0.5), ext = plant::VecV::Zero(m.nv());
+  const std::array<plant::DynamicsLane, 2> lanes{
+      {{&m, &d0, &s0.q, &s0.eta, &tau, &ext}, {&m, &d1, &s1.q, &s1.eta, &tau, &ext}}};
+  for (auto _ : st) {
+    if (kPair) {
+      plant::forward_dynamics_pair(lanes);
+    } else {
+      plant::forward_dynamics(m, d0, s0.q, s0.eta, tau, ext);
+      plant::forward_dynamics(m, d1, s1.q, s1.eta, tau, ext);
+    }
+    benchmark::DoNotOptimize(d0.eta_dot.data());
+    benchmark::DoNotOptimize(d1.eta_dot.data());
+    s0.q(5) += 1e-9;  // defeat caching
+    s1.q(5) += 1e-9;
+  }
+}
+void BM_ForwardDynamicsTwoStates(benchmark::State& st) {
+  two_states<false>(st);
+}
+BENCHMARK(BM_ForwardDynamicsTwoStates);
+void BM_ForwardDynamicsPair(benchmark::State& st) {
+  two_states<true>(st);
+}
+BENCHMARK(BM_ForwardDynamicsPair);
+
 void BM_Rk4Step(benchmark::State& st) {
   const plant::Model m(plant::default_description());
   plant::Data d(m);

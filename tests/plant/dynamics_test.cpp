@@ -5,6 +5,8 @@
 
 #include <Eigen/Eigenvalues>
 #include <cmath>
+#include <cstring>
+#include <limits>
 
 #include "common/random.hpp"
 #include "plant/dynamics.hpp"
@@ -338,6 +340,105 @@ TEST(Dynamics, ForwardDynamicsInvertsInverseDynamics) {
   const VecV acc = forward_dynamics(m, data, q, eta, tau, zero);
   const VecV back = inverse_dynamics(m, data, q, eta, acc);
   EXPECT_LT(rel_err(back, tau - f), 1e-11);
+}
+
+// Bitwise equality of two vectors (NaN payloads included).
+bool same_bits(const VecV& a, const VecV& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), sizeof(double) * a.size()) == 0;
+}
+
+// The same description with other parameters (masses, friction, limits, wheel geometry): what a
+// payload or friction scenario does to the true plant.
+ModelDescription perturbed(ModelDescription d, std::uint64_t seed) {
+  common::Rng rng(seed);
+  for (DhLink& l : d.links) {
+    l.mass *= rng.uniform(0.5, 2.0);
+    l.com *= rng.uniform(0.5, 1.5);
+    l.torque_limit *= rng.uniform(0.2, 1.0);
+  }
+  d.base.wheel_radius *= rng.uniform(0.8, 1.2);
+  d.base.chassis_mass *= rng.uniform(0.5, 2.0);
+  d.base.wheel_friction.coulomb = rng.uniform(0.0, 0.5);
+  d.base.wheel_friction.viscous = rng.uniform(0.0, 0.1);
+  return d;
+}
+
+// forward_dynamics_pair() is forward_dynamics() of each lane to the last bit: two different
+// models of one structure, random states, commands beyond the limits (saturation), external
+// forces, and a NaN command in one lane, which must not leak into the other.
+TEST(Dynamics, ForwardDynamicsPairEqualsTwoSingleEvaluationsBitwise) {
+  for (const Model& m0 : test_models()) {
+    const Model m1(perturbed(m0.description(), 5));
+    common::Rng rng(17);
+    for (int trial = 0; trial < 50; ++trial) {
+      const Model* models[2] = {&m0, &m1};
+      if (trial % 2 == 1) std::swap(models[0], models[1]);
+      Data d0(*models[0]), d1(*models[1]), s0(*models[0]), s1(*models[1]);
+      VecQ q[2];
+      VecV eta[2], tau[2], ext[2];
+      for (int l = 0; l < 2; ++l) {
+        random_state(m0, rng, q[l], eta[l]);
+        tau[l].resize(m0.nv());
+        ext[l].resize(m0.nv());
+        for (int i = 0; i < m0.nv(); ++i) {
+          tau[l](i) = rng.uniform(-80, 80);
+          ext[l](i) = rng.uniform(-3, 3);
+        }
+      }
+      if (trial == 7) tau[1](0) = std::numeric_limits<double>::quiet_NaN();
+      forward_dynamics_pair({DynamicsLane{models[0], &d0, &q[0], &eta[0], &tau[0], &ext[0]},
+                             DynamicsLane{models[1], &d1, &q[1], &eta[1], &tau[1], &ext[1]}});
+      const VecV a = forward_dynamics(*models[0], s0, q[0], eta[0], tau[0], ext[0]);
+      const VecV b = forward_dynamics(*models[1], s1, q[1], eta[1], tau[1], ext[1]);
+      ASSERT_TRUE(same_bits(d0.eta_dot, a)) << m0.description().name << " trial " << trial;
+      ASSERT_TRUE(same_bits(d1.eta_dot, b)) << m0.description().name << " trial " << trial;
+      ASSERT_TRUE(a.allFinite()) << trial;
+      if (trial == 7) EXPECT_FALSE(b.allFinite());
+    }
+  }
+}
+
+TEST(Dynamics, ForwardDynamicsPairRejectsDifferentStructures) {
+  const Model a(default_description()), b(random_spatial_arm(5, 11, false));
+  Data da(a), db(b);
+  const VecQ qa = VecQ::Zero(a.nq()), qb = VecQ::Zero(b.nq());
+  const VecV va = VecV::Zero(a.nv()), vb = VecV::Zero(b.nv());
+  EXPECT_THROW(forward_dynamics_pair({DynamicsLane{&a, &da, &qa, &va, &va, &va},
+                                      DynamicsLane{&b, &db, &qb, &vb, &vb, &vb}}),
+               std::invalid_argument);
+}
+
+// step_pair() is step() of each lane to the last bit, for both integrators, with
+// state-dependent external forces that differ per lane.
+TEST(Dynamics, StepPairEqualsTwoSingleStepsBitwise) {
+  struct Drag {  // a state- and time-dependent generalised force
+    double c;
+    void operator()(double t, const VecQ& q, const VecV& eta, VecV& Q) const {
+      for (int i = 0; i < eta.size(); ++i) Q(i) = -c * eta(i) * (1.0 + std::sin(t + q(0)));
+    }
+  };
+  const Model m0(default_description()), m1(perturbed(default_description(), 8));
+  for (const Integrator method : {Integrator::kRk4, Integrator::kSemiImplicitEuler}) {
+    common::Rng rng(23);
+    State x[2] = {zero_state(m0), zero_state(m1)};
+    for (State& s : x) random_state(m0, rng, s.q, s.eta);
+    State y[2] = {x[0], x[1]};
+    Data dp0(m0), dp1(m1), ds0(m0), ds1(m1);
+    const VecV tau0 = VecV::Constant(m0.nv(), 0.7), tau1 = VecV::Constant(m0.nv(), -0.4);
+    const Drag e0{0.3}, e1{1.1};
+    const std::array<StepLane<Drag>, 2> lanes{
+        {{&m0, &dp0, &x[0], &tau0, &e0}, {&m1, &dp1, &x[1], &tau1, &e1}}};
+    for (int k = 0; k < 200; ++k) {
+      step_pair(method, 1e-3, lanes);
+      step(m0, ds0, method, 1e-3, y[0], tau0, e0);
+      step(m1, ds1, method, 1e-3, y[1], tau1, e1);
+    }
+    for (int l = 0; l < 2; ++l) {
+      EXPECT_TRUE(same_bits(x[l].eta, y[l].eta)) << to_string(method) << " lane " << l;
+      EXPECT_EQ(0, std::memcmp(x[l].q.data(), y[l].q.data(), sizeof(double) * x[l].q.size()));
+      EXPECT_EQ(x[l].t, y[l].t);
+    }
+  }
 }
 
 }  // namespace

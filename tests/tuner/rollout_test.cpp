@@ -42,14 +42,35 @@ tuner::RolloutResult run(const std::string& type, const ControllerSettings& cs =
                         tuner::SimulationSettings{}, trace);
 }
 
+// Bitwise equality of the recorded samples (columns from trace.samples on are not defined).
 bool traces_identical(const tuner::Trace& a, const tuner::Trace& b) {
-  auto same = [](const tuner::TraceRows& x, const tuner::TraceRows& y) {
-    return x.rows() == y.rows() && x.cols() == y.cols() &&
-           std::memcmp(x.data(), y.data(), sizeof(double) * x.size()) == 0;
+  auto same = [&](const tuner::TraceRows& x, const tuner::TraceRows& y) {  // row-major
+    if (x.rows() != y.rows() || x.cols() != y.cols() || (x.rows() > 0 && x.cols() < a.samples))
+      return false;
+    for (Eigen::Index r = 0; r < x.rows(); ++r) {
+      if (std::memcmp(x.row(r).data(), y.row(r).data(), sizeof(double) * a.samples) != 0)
+        return false;
+    }
+    return true;
   };
-  return a.samples == b.samples && a.t == b.t && same(a.q, b.q) && same(a.eta, b.eta) &&
-         same(a.tau_cmd, b.tau_cmd) && same(a.tau_applied, b.tau_applied) &&
-         same(a.error, b.error) && a.lateral == b.lateral && a.ee_error == b.ee_error;
+  auto first = [&](const std::vector<double>& v) {
+    return std::vector<double>(v.begin(), v.begin() + std::min<long>(a.samples, v.size()));
+  };
+  return a.samples == b.samples && first(a.t) == first(b.t) && same(a.q, b.q) &&
+         same(a.eta, b.eta) && same(a.tau_cmd, b.tau_cmd) && same(a.tau_applied, b.tau_applied) &&
+         same(a.error, b.error) && a.lateral == b.lateral && first(a.ee_error) == first(b.ee_error);
+}
+
+void same_result(const tuner::RolloutResult& a, const tuner::RolloutResult& b) {
+  EXPECT_EQ(a.reason, b.reason);
+  EXPECT_EQ(a.message, b.message);
+  EXPECT_EQ(a.stop_time, b.stop_time);
+  EXPECT_EQ(a.samples, b.samples);
+  const auto ma = a.metrics.to_map(), mb = b.metrics.to_map();
+  for (size_t i = 0; i < ma.size(); ++i) {
+    if (std::isnan(ma[i].second) && std::isnan(mb[i].second)) continue;
+    EXPECT_EQ(ma[i].second, mb[i].second) << ma[i].first;
+  }
 }
 
 class ControllerTrackingTest : public ::testing::TestWithParam<std::string> {};
@@ -197,17 +218,6 @@ TEST(RolloutTest, RunInPiecesEqualsOneRollout) {
     }
     return r.finish();
   };
-  auto same_result = [](const tuner::RolloutResult& a, const tuner::RolloutResult& b) {
-    EXPECT_EQ(a.reason, b.reason);
-    EXPECT_EQ(a.message, b.message);
-    EXPECT_EQ(a.stop_time, b.stop_time);
-    EXPECT_EQ(a.samples, b.samples);
-    const auto ma = a.metrics.to_map(), mb = b.metrics.to_map();
-    for (size_t i = 0; i < ma.size(); ++i) {
-      if (std::isnan(ma[i].second) && std::isnan(mb[i].second)) continue;
-      EXPECT_EQ(ma[i].second, mb[i].second) << ma[i].first;
-    }
-  };
   ControllerSettings cs;
   cs.rbf.enabled = true;
   const auto fosmc = make_controller("fosmc", nominal(), cs);
@@ -257,6 +267,63 @@ TEST(RolloutTest, RunInPiecesEqualsOneRollout) {
   EXPECT_EQ(e.samples, 300);
   EXPECT_EQ(e.stop_time, 299 * sim.control_period);
   EXPECT_EQ(pieces.eta.size(), 0);  // record_all = false: metric rows only
+}
+
+// advance_pair() gives each rollout exactly what it gets alone: a disturbed scenario (wind,
+// unknown payload, i.e. a true plant with other parameters, sensor noise, RBF records) paired
+// with a nominal one, advanced in pieces as the pruning evaluator does; and a diverging
+// rollout paired with a healthy one, which goes on alone once its partner has stopped.
+TEST(RolloutTest, AdvancePairEqualsTwoSeparateRollouts) {
+  const tuner::SimulationSettings sim;
+  const tuner::PreparedReference ref =
+      tuner::prepare_reference(nominal(), tuner::default_reference(), sim);
+  ControllerSettings cs;
+  cs.rbf.enabled = true;
+  const auto fosmc = make_controller("fosmc", nominal(), cs);
+  const auto ct = make_controller("ct_pd", nominal());
+  controllers::Params diverging = ct->default_params();
+  diverging.values[static_cast<size_t>(ct->parameter_index("kp_arm"))] = 1e5;
+  diverging.values[static_cast<size_t>(ct->parameter_index("kd_arm"))] = 0.1;
+  tuner::Scenario disturbed;
+  disturbed.env.has_wind = true;
+  disturbed.payload_mass = kSeedPayload;
+  disturbed.noise.joint_angle = 1e-4;
+  disturbed.noise_seed = 7;
+  const tuner::Scenario plain;
+  struct Case {
+    const controllers::Controller* c;
+    controllers::Params p;
+    const tuner::Scenario* sc;
+  };
+  const std::vector<std::pair<Case, Case>> pairs = {
+      {{fosmc.get(), fosmc->default_params(), &disturbed},
+       {fosmc.get(), fosmc->default_params(), &plain}},
+      {{ct.get(), diverging, &plain}, {fosmc.get(), fosmc->default_params(), &disturbed}}};
+  for (const auto& [x, y] : pairs) {
+    const plant::Model tx = tuner::scenario_plant(nominal(), *x.sc);
+    const plant::Model ty = tuner::scenario_plant(nominal(), *y.sc);
+    tuner::Trace alone_x, alone_y, pair_x, pair_y;
+    alone_x.record_rbf = alone_y.record_rbf = pair_x.record_rbf = pair_y.record_rbf = true;
+    const auto rx = tuner::rollout_prepared(tx, *x.c, x.p, *x.sc, ref, sim, &alone_x);
+    const auto ry = tuner::rollout_prepared(ty, *y.c, y.p, *y.sc, ref, sim, &alone_y);
+    tuner::RolloutRun a(tx, *x.c, x.p, *x.sc, ref, sim, pair_x, true);
+    tuner::RolloutRun b(ty, *y.c, y.p, *y.sc, ref, sim, pair_y, true);
+    for (int n = 50; a.running() || b.running(); n += 50) tuner::advance_pair(a, b, n);
+    const auto px = a.finish(), py = b.finish();
+    EXPECT_TRUE(traces_identical(alone_x, pair_x));
+    EXPECT_TRUE(traces_identical(alone_y, pair_y));
+    // Residual columns 0 .. samples - 2 (one per plant step).
+    auto residuals = [](const tuner::Trace& t) {
+      return tuner::TraceRows(t.rbf_residual.leftCols(t.samples - 1));
+    };
+    EXPECT_TRUE(residuals(alone_x) == residuals(pair_x));
+    EXPECT_TRUE(residuals(alone_y) == residuals(pair_y));
+    same_result(rx, px);
+    same_result(ry, py);
+  }
+  // The second pair really had one partner stop early.
+  tuner::Trace t;
+  EXPECT_FALSE(tuner::rollout_prepared(nominal(), *ct, diverging, plain, ref, sim, &t).completed());
 }
 
 TEST(RolloutTest, RbfRecordsGiveNearZeroResidualOnNominalPlant) {

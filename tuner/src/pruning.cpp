@@ -198,11 +198,14 @@ BoundedCost bounded_cost(const ObjectiveSpec& objective, const SimulationSetting
   for (const BoundedScenario& sc : scenarios)
     acc.emplace_back(*sc.plant, samples, duration, &objective);
   if (!std::isfinite(target)) period = samples;
-  // Runs scenario s up to `upto` samples; updates its bound (its cost once finished).
-  auto run = [&](int s, int upto) {
+  // Scenarios run in fixed pairs (2g, 2g + 1), advanced together by advance_pair() (the last
+  // one alone when ns is odd); a pair's scenarios stay at the same sample while both run.
+  const int ng = (ns + 1) / 2;
+  auto members = [&](int g) { return std::min(2, ns - 2 * g); };
+  // Updates scenario s's bound (its cost once finished) after it was advanced.
+  auto update = [&](int s) {
     const auto u = static_cast<size_t>(s);
     const BoundedScenario& sc = scenarios[u];
-    sc.run->advance(upto);
     double b;
     if (sc.run->running()) {
       b = scenario_cost_lower_bound(objective, acc[u].update(sc.run->trace()), sc.reference);
@@ -214,15 +217,45 @@ BoundedCost bounded_cost(const ObjectiveSpec& objective, const SimulationSetting
     gain[u] = b - bound[u];
     bound[u] = b;
   };
-  for (int s = 0; s < ns; ++s) run(s, period);
+  // Runs the unfinished scenarios of pair g one more period (to `period` samples at first).
+  auto run = [&](int g) {
+    int live[2], m = 0;
+    for (int s = 2 * g; s < 2 * g + members(g); ++s)
+      if (!done[static_cast<size_t>(s)]) live[m++] = s;
+    RolloutRun& a = *scenarios[static_cast<size_t>(live[0])].run;
+    if (m == 2) {
+      RolloutRun& b = *scenarios[static_cast<size_t>(live[1])].run;
+      if (a.samples() == b.samples()) {
+        advance_pair(a, b, a.samples() + period);
+      } else {  // not reached: partners advance together
+        a.advance(a.samples() + period);
+        b.advance(b.samples() + period);
+      }
+    } else {
+      a.advance(a.samples() + period);
+    }
+    for (int i = 0; i < m; ++i) update(live[i]);
+  };
+  for (int g = 0; g < ng; ++g) run(g);
   BoundedCost out;
   for (;;) {
     double sum = 0.0;
+    for (int s = 0; s < ns; ++s) sum += bound[static_cast<size_t>(s)];
+    // The pair whose unfinished scenarios' bounds rose most over their last period.
     int next = -1;
-    for (int s = 0; s < ns; ++s) {
-      const auto u = static_cast<size_t>(s);
-      sum += bound[u];
-      if (!done[u] && (next < 0 || gain[u] > gain[static_cast<size_t>(next)])) next = s;
+    double best = 0.0;
+    for (int g = 0; g < ng; ++g) {
+      double rise = 0.0;
+      bool open = false;
+      for (int s = 2 * g; s < 2 * g + members(g); ++s) {
+        if (done[static_cast<size_t>(s)]) continue;
+        open = true;
+        rise += gain[static_cast<size_t>(s)];
+      }
+      if (open && (next < 0 || rise > best)) {
+        next = g;
+        best = rise;
+      }
     }
     if (next < 0) {  // every scenario finished: the exact cost
       out.cost = aggregate_costs(objective, bound);
@@ -239,7 +272,7 @@ BoundedCost bounded_cost(const ObjectiveSpec& objective, const SimulationSetting
       out.pruned = true;
       return out;
     }
-    run(next, scenarios[static_cast<size_t>(next)].run->samples() + period);
+    run(next);
   }
 }
 

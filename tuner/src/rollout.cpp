@@ -262,6 +262,10 @@ struct RolloutRun::Impl {
        const SimulationSettings& settings, Trace& trace, bool record_all);
   void sample();
   void plant_step();
+  void begin_plant_step();
+  void end_plant_step();
+  /// True if both run, are at the same sample and step their plants alike (advance_pair()).
+  bool pairs_with(const Impl& other) const;
 
   const plant::Model& model;
   const controllers::Controller& controller;
@@ -492,11 +496,19 @@ void RolloutRun::Impl::sample() {
 
 void RolloutRun::Impl::plant_step() {
   // Plant over one control period (zero-order hold) from sample k - 1.
-  q_prev = x.q;
-  eta_prev = x.eta;
+  begin_plant_step();
   for (int s = 0; s < substeps; ++s) {
     plant::step(model, data, settings.integrator, dt, x, tau, forces);
   }
+  end_plant_step();
+}
+
+void RolloutRun::Impl::begin_plant_step() {
+  q_prev = x.q;
+  eta_prev = x.eta;
+}
+
+void RolloutRun::Impl::end_plant_step() {
   if (tr.rbf_dim > 0) {
     // Torque residual of the nominal model over [t_k, t_k+1] on the true state.
     plant::VecV eta_dot = (x.eta - eta_prev) / T;
@@ -510,6 +522,35 @@ void RolloutRun::Impl::plant_step() {
     plant::VecV r = tau_sat - M * eta_dot - h - fric;
     tr.rbf_residual.col(k - 1) = r;
   }
+}
+
+bool RolloutRun::Impl::pairs_with(const Impl& o) const {
+  return running && o.running && k == o.k && substeps == o.substeps && dt == o.dt &&
+         settings.integrator == o.settings.integrator && nq == o.nq && nv == o.nv &&
+         n_arm == o.n_arm && mobile == o.mobile && &data != &o.data;
+}
+
+void advance_pair(RolloutRun& a, RolloutRun& b, int samples) {
+  RolloutRun::Impl& A = *a.impl_;
+  RolloutRun::Impl& B = *b.impl_;
+  // Lockstep while both run: each rollout does exactly what advance() does (plant step, then
+  // sample), only the two plant steps share their forward-dynamics evaluations.
+  while (A.pairs_with(B) && A.k < samples) {
+    if (A.k > 0) {
+      A.begin_plant_step();
+      B.begin_plant_step();
+      const std::array<plant::StepLane<ScenarioForces>, 2> lanes{
+          {{&A.model, &A.data, &A.x, &A.tau, &A.forces},
+           {&B.model, &B.data, &B.x, &B.tau, &B.forces}}};
+      for (int s = 0; s < A.substeps; ++s) plant::step_pair(A.settings.integrator, A.dt, lanes);
+      A.end_plant_step();
+      B.end_plant_step();
+    }
+    A.sample();
+    B.sample();
+  }
+  a.advance(samples);  // the rest, one at a time (one stopped early, or they never paired)
+  b.advance(samples);
 }
 
 RolloutRun::RolloutRun(const plant::Model& true_plant, const controllers::Controller& controller,
