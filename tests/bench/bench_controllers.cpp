@@ -158,7 +158,7 @@ BENCHMARK(BM_RbfFosmcRollout2sRk4PruningMonitor)->Unit(benchmark::kMillisecond);
 // pruning evaluator's bounded_cost(), as above: range(0) = 0 runs them one at a time (two
 // calls), 1 in one call, which advances them side by side (advance_pair(): both plants'
 // dynamics in SIMD lanes). Time per iteration is for both rollouts; the counter
-// ms_per_rollout is half of it.
+// s_per_rollout is half of it.
 void BM_RbfFosmcTwoScenarios2sRk4(benchmark::State& st) {
   controllers::ControllerSettings cs;
   cs.rbf.enabled = true;
@@ -190,8 +190,9 @@ void BM_RbfFosmcTwoScenarios2sRk4(benchmark::State& st) {
       }
     }
   }
-  st.counters["ms_per_rollout"] =
-      benchmark::Counter(2e-3 * static_cast<double>(st.iterations()),
+  // Seconds per rollout (Google Benchmark prints it with a unit prefix, e.g. 3.9m = 3.9 ms).
+  st.counters["s_per_rollout"] =
+      benchmark::Counter(2.0 * static_cast<double>(st.iterations()),
                          benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_RbfFosmcTwoScenarios2sRk4)->Unit(benchmark::kMillisecond)->Arg(0)->Arg(1);
