@@ -393,7 +393,9 @@ TEST(Dynamics, ForwardDynamicsPairEqualsTwoSingleEvaluationsBitwise) {
       ASSERT_TRUE(same_bits(d0.eta_dot, a)) << m0.description().name << " trial " << trial;
       ASSERT_TRUE(same_bits(d1.eta_dot, b)) << m0.description().name << " trial " << trial;
       ASSERT_TRUE(a.allFinite()) << trial;
-      if (trial == 7) EXPECT_FALSE(b.allFinite());
+      if (trial == 7) {
+        EXPECT_FALSE(b.allFinite());
+      }
     }
   }
 }

@@ -91,7 +91,7 @@ TEST(PairExecutor, EachPairIsTheIndependentRolloutWithTheBatchDraws) {
   const Eigen::MatrixXd X = candidates(ev, 3);
   PreparedBatch batch = ev.prepare_batch(X, 5, 9);
   ASSERT_EQ(batch.pairs(), 6);
-  EXPECT_EQ(batch.unit, 1);
+  EXPECT_EQ(batch.unit, 2);  // run_pairs runs two rollouts side by side
   std::vector<RolloutResult> results(static_cast<size_t>(batch.pairs()));
   LocalPairExecutor().execute(ev, X, batch, results);
   const plant::Model nominal(problem.plant);

@@ -243,15 +243,33 @@ void Evaluator::run_pairs(PreparedBatch& b, const std::function<bool(int*, int*)
     const bool polls = poll && std::this_thread::get_id() == caller;
     PollMonitor monitor(poll);
     int k0 = 0, k1 = 0;
+    // Pair k's rollout (candidate k / scenarios, scenario k % scenarios), its parameters fitted
+    // first when the batch fits per candidate.
+    auto spec = [&](int k) {
+      const size_t i = static_cast<size_t>(k / b.scenarios),
+                   s = static_cast<size_t>(k % b.scenarios);
+      if (b.fitted)
+        std::call_once(b.fitted[i], [&] { b.params[i] = fit_rbf(b.params[i], nullptr); });
+      return RolloutSpec{&impl_->true_plants[s], controller_.get(),    &b.params[i], &b.draws[s],
+                         &impl_->reference,      &problem_->simulation};
+    };
+    RolloutMonitor* m = polls ? &monitor : nullptr;
     while (take(&k0, &k1)) {
-      for (int k = k0; k < k1; ++k) {
-        const size_t i = static_cast<size_t>(k / b.scenarios),
-                     s = static_cast<size_t>(k % b.scenarios);
-        if (b.fitted)
-          std::call_once(b.fitted[i], [&] { b.params[i] = fit_rbf(b.params[i], nullptr); });
-        out[static_cast<size_t>(k)] = rollout_prepared(
-            impl_->true_plants[s], *controller_, b.params[i], b.draws[s], impl_->reference,
-            problem_->simulation, nullptr, polls ? &monitor : nullptr);
+      // Two pairs at a time, advanced together (rollout_pair_prepared(): the same results as
+      // one at a time); an odd one out alone.
+      int k = k0;
+      for (; k + 1 < k1; k += 2) {
+        const RolloutSpec x = spec(k), y = spec(k + 1);
+        auto both = rollout_pair_prepared(x, y, m);
+        out[static_cast<size_t>(k)] = std::move(both[0]);
+        out[static_cast<size_t>(k + 1)] = std::move(both[1]);
+        if (polls) poll();
+      }
+      if (k < k1) {
+        const RolloutSpec x = spec(k);
+        out[static_cast<size_t>(k)] =
+            rollout_prepared(*x.true_plant, *x.controller, *x.params, *x.scenario, *x.reference,
+                             *x.settings, nullptr, m);
         if (polls) poll();
       }
     }

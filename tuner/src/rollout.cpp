@@ -639,6 +639,26 @@ RolloutResult rollout_prepared(const plant::Model& model, const controllers::Con
   return run.finish();
 }
 
+std::array<RolloutResult, 2> rollout_pair_prepared(const RolloutSpec& a, const RolloutSpec& b,
+                                                   RolloutMonitor* monitor) {
+  thread_local std::array<Trace, 2> scratch;  // as rollout_prepared()'s, one per lane
+  RolloutRun ra(*a.true_plant, *a.controller, *a.params, *a.scenario, *a.reference, *a.settings,
+                scratch[0], false);
+  RolloutRun rb(*b.true_plant, *b.controller, *b.params, *b.scenario, *b.reference, *b.settings,
+                scratch[1], false);
+  if (monitor == nullptr) {
+    advance_pair(ra, rb, std::max(rollout_samples(*a.settings), rollout_samples(*b.settings)));
+  } else {
+    for (int n = monitor->period(); ra.running() || rb.running(); n += monitor->period()) {
+      advance_pair(ra, rb, n);
+      for (RolloutRun* r : {&ra, &rb}) {
+        if (r->running() && monitor->abandon(r->trace())) r->abandon();
+      }
+    }
+  }
+  return {ra.finish(), rb.finish()};
+}
+
 Metrics compute_metrics(const Trace& tr, const plant::Model& model,
                         const SimulationSettings& settings) {
   Metrics m;

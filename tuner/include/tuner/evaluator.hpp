@@ -102,9 +102,10 @@ struct PreparedBatch {
   std::uint64_t run = 0, batch = 0;
   int candidates = 0, scenarios = 0;
   /// Pairs that belong together: a whole candidate (`scenarios` pairs) when the RBF is fitted
-  /// for every evaluation (the fit is shared by the candidate's pairs), else 1. Executors hand
-  /// out pairs in multiples of it, starting at multiples of it.
-  int unit = 1;
+  /// for every evaluation (the fit is shared by the candidate's pairs), else 2 (run_pairs runs
+  /// two rollouts at a time, side by side). Executors hand out pairs in multiples of it,
+  /// starting at multiples of it.
+  int unit = 2;
   std::vector<controllers::Params> params;   ///< per candidate (fitted on first use if fitting)
   std::vector<Scenario> draws;               ///< per scenario, with the draws of (run, batch)
   std::unique_ptr<std::once_flag[]> fitted;  ///< per candidate, when fitting every evaluation

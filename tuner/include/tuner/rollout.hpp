@@ -32,6 +32,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <span>
@@ -285,5 +286,21 @@ RolloutResult rollout_prepared(const plant::Model& true_plant,
                                const PreparedReference& reference,
                                const SimulationSettings& settings, Trace* trace,
                                RolloutMonitor* monitor = nullptr);
+
+/// The arguments of rollout_prepared() for one rollout (all must outlive the call).
+struct RolloutSpec {
+  const plant::Model* true_plant;
+  const controllers::Controller* controller;
+  const controllers::Params* params;
+  const Scenario* scenario;
+  const PreparedReference* reference;
+  const SimulationSettings* settings;
+};
+
+/// rollout_prepared() of two rollouts without caller traces (metrics only), advanced together
+/// by advance_pair(): the same two results, in less time. A monitor sees each running rollout's
+/// trace every monitor->period() samples and may abandon it, as in rollout_prepared().
+std::array<RolloutResult, 2> rollout_pair_prepared(const RolloutSpec& a, const RolloutSpec& b,
+                                                   RolloutMonitor* monitor = nullptr);
 
 }  // namespace tuner
