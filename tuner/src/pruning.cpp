@@ -219,9 +219,10 @@ BoundedCost bounded_cost(const ObjectiveSpec& objective, const SimulationSetting
   };
   // Runs the unfinished scenarios of pair g one more period (to `period` samples at first).
   auto run = [&](int g) {
-    int live[2], m = 0;
+    int live[2] = {0, 0}, m = 0;
     for (int s = 2 * g; s < 2 * g + members(g); ++s)
       if (!done[static_cast<size_t>(s)]) live[m++] = s;
+    if (m == 0) return;  // not reached: only pairs with an unfinished scenario are run
     RolloutRun& a = *scenarios[static_cast<size_t>(live[0])].run;
     if (m == 2) {
       RolloutRun& b = *scenarios[static_cast<size_t>(live[1])].run;
