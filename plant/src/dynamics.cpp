@@ -71,54 +71,26 @@ struct Lanes {
       return {e(0, 0), e(1, 1), e(2, 2), e(0, 1), e(0, 2), e(1, 2)};
     }
   }
-  // The kinematics and link masses both passes read. One lane: straight from Data. Several:
-  // gathered into lanes once by pack() (each value would otherwise be gathered per pass).
   V3T<S> o(int k) const {
-    if constexpr (kLanes < S >> 1) return packed.o[k];
     return get3([k](const Model&, const Data& d) -> const Vec3& { return d.o[k]; });
   }
   V3T<S> z(int k) const {  // joint axis k: third column of R_k
     if constexpr (kLanes<S> == 1) {
       return column(data[0]->R[k], 2);
     } else {
-      return packed.z[k];
+      const Mat3 &a = data[0]->R[k], &b = data[1]->R[k];
+      return {S::of(a(0, 2), b(0, 2)), S::of(a(1, 2), b(1, 2)), S::of(a(2, 2), b(2, 2))};
     }
   }
   V3T<S> com(int k) const {
-    if constexpr (kLanes < S >> 1) return packed.com[k];
     return get3([k](const Model&, const Data& d) -> const Vec3& { return d.com[k]; });
   }
   Sym3T<S> inertia(int k) const {
-    if constexpr (kLanes < S >> 1) return packed.inertia[k];
     return get_sym([k](const Model&, const Data& d) -> const Mat3& { return d.inertia_B[k]; });
   }
   S link_mass(int k) const {
-    if constexpr (kLanes < S >> 1) return packed.mass[k];
     return get([k](const Model& m, const Data&) { return m.link(k).mass; });
   }
-  void pack() {
-    static_assert(kLanes<S> == 2);
-    const int n = structure().num_links();
-    for (int k = 0; k <= n; ++k) {
-      packed.o[k] = get3([k](const Model&, const Data& d) -> const Vec3& { return d.o[k]; });
-    }
-    for (int k = 0; k < n; ++k) {
-      const Mat3 &a = data[0]->R[k], &b = data[1]->R[k];
-      packed.z[k] = {S::of(a(0, 2), b(0, 2)), S::of(a(1, 2), b(1, 2)), S::of(a(2, 2), b(2, 2))};
-      packed.com[k] = get3([k](const Model&, const Data& d) -> const Vec3& { return d.com[k]; });
-      packed.inertia[k] =
-          get_sym([k](const Model&, const Data& d) -> const Mat3& { return d.inertia_B[k]; });
-      packed.mass[k] = get([k](const Model& m, const Data&) { return m.link(k).mass; });
-    }
-  }
-  struct Packed {
-    std::array<V3T<S>, kMaxArmLinks + 1> o;
-    std::array<V3T<S>, kMaxArmLinks> z, com;
-    std::array<Sym3T<S>, kMaxArmLinks> inertia;
-    std::array<S, kMaxArmLinks> mass;
-  };
-  struct Empty {};
-  [[no_unique_address]] std::conditional_t<(kLanes<S> > 1), Packed, Empty> packed;
   template <typename Field>
   S base(Field field) const {
     return get([field](const Model& m, const Data&) { return m.base().*field; });
@@ -404,7 +376,7 @@ void solve_accelerations(const Lanes<S>& L, const S* M, const S* eta, const S* t
 }
 
 Lanes<double> one_lane(const Model& model, const Data& data) {
-  return {{&model}, {&data}, {}};
+  return {{&model}, {&data}};
 }
 
 }  // namespace
@@ -495,8 +467,7 @@ void forward_dynamics_pair(const std::array<DynamicsLane, 2>& lanes) {
     check_size("forward_dynamics_pair: tau_external", d.tau_external->size(), nv);
     arm_kinematics(m, *d.data, *d.q);
   }
-  Lanes<Lane2> L{{lanes[0].model, lanes[1].model}, {lanes[0].data, lanes[1].data}, {}};
-  L.pack();
+  const Lanes<Lane2> L{{lanes[0].model, lanes[1].model}, {lanes[0].data, lanes[1].data}};
   Lane2 M[kMaxV * kMaxV], eta[kMaxV], tau[kMaxV], ext[kMaxV], x[kMaxV];
   for (int i = 0; i < nv; ++i) {
     eta[i] = Lane2::of((*lanes[0].eta)(i), (*lanes[1].eta)(i));
