@@ -198,10 +198,6 @@ BoundedCost bounded_cost(const ObjectiveSpec& objective, const SimulationSetting
   for (const BoundedScenario& sc : scenarios)
     acc.emplace_back(*sc.plant, samples, duration, &objective);
   if (!std::isfinite(target)) period = samples;
-  // Scenarios run in fixed pairs (2g, 2g + 1), advanced together by advance_pair() (the last
-  // one alone when ns is odd); a pair's scenarios stay at the same sample while both run.
-  const int ng = (ns + 1) / 2;
-  auto members = [&](int g) { return std::min(2, ns - 2 * g); };
   // Updates scenario s's bound (its cost once finished) after it was advanced.
   auto update = [&](int s) {
     const auto u = static_cast<size_t>(s);
@@ -217,46 +213,32 @@ BoundedCost bounded_cost(const ObjectiveSpec& objective, const SimulationSetting
     gain[u] = b - bound[u];
     bound[u] = b;
   };
-  // Runs the unfinished scenarios of pair g one more period (to `period` samples at first).
-  auto run = [&](int g) {
-    int live[2] = {0, 0}, m = 0;
-    for (int s = 2 * g; s < 2 * g + members(g); ++s)
-      if (!done[static_cast<size_t>(s)]) live[m++] = s;
-    if (m == 0) return;  // not reached: only pairs with an unfinished scenario are run
-    RolloutRun& a = *scenarios[static_cast<size_t>(live[0])].run;
-    if (m == 2) {
-      RolloutRun& b = *scenarios[static_cast<size_t>(live[1])].run;
-      if (a.samples() == b.samples()) {
-        advance_pair(a, b, a.samples() + period);
-      } else {  // not reached: partners advance together
-        a.advance(a.samples() + period);
-        b.advance(b.samples() + period);
-      }
-    } else {
-      a.advance(a.samples() + period);
-    }
-    for (int i = 0; i < m; ++i) update(live[i]);
+  // Runs scenario s up to `upto` samples and updates its bound.
+  auto run = [&](int s, int upto) {
+    scenarios[static_cast<size_t>(s)].run->advance(upto);
+    update(s);
   };
-  for (int g = 0; g < ng; ++g) run(g);
+  // Every scenario's first period, two at a time side by side (advance_pair(): the same
+  // rollouts, their plants' dynamics in SIMD lanes). No decision is taken before all of them
+  // have run, so this is the order of work one at a time would give, with the same results.
+  for (int s = 0; s < ns; s += 2) {
+    if (s + 1 < ns) {
+      advance_pair(*scenarios[static_cast<size_t>(s)].run,
+                   *scenarios[static_cast<size_t>(s + 1)].run, period);
+      update(s);
+      update(s + 1);
+    } else {
+      run(s, period);
+    }
+  }
   BoundedCost out;
   for (;;) {
     double sum = 0.0;
-    for (int s = 0; s < ns; ++s) sum += bound[static_cast<size_t>(s)];
-    // The pair whose unfinished scenarios' bounds rose most over their last period.
     int next = -1;
-    double best = 0.0;
-    for (int g = 0; g < ng; ++g) {
-      double rise = 0.0;
-      bool open = false;
-      for (int s = 2 * g; s < 2 * g + members(g); ++s) {
-        if (done[static_cast<size_t>(s)]) continue;
-        open = true;
-        rise += gain[static_cast<size_t>(s)];
-      }
-      if (open && (next < 0 || rise > best)) {
-        next = g;
-        best = rise;
-      }
+    for (int s = 0; s < ns; ++s) {
+      const auto u = static_cast<size_t>(s);
+      sum += bound[u];
+      if (!done[u] && (next < 0 || gain[u] > gain[static_cast<size_t>(next)])) next = s;
     }
     if (next < 0) {  // every scenario finished: the exact cost
       out.cost = aggregate_costs(objective, bound);
@@ -273,7 +255,7 @@ BoundedCost bounded_cost(const ObjectiveSpec& objective, const SimulationSetting
       out.pruned = true;
       return out;
     }
-    run(next);
+    run(next, scenarios[static_cast<size_t>(next)].run->samples() + period);
   }
 }
 

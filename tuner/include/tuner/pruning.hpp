@@ -4,10 +4,9 @@
 // replaces p_i when c_i < p_i, and the global best is the least p_i), so any reported cost
 // c >= p_i leaves the swarm exactly as the true cost would (Optimizer::prune_thresholds()).
 // The evaluator therefore runs a candidate's scenarios side by side, `period` control samples
-// at a time (bounded_cost(): scenarios go in fixed pairs, advanced together by advance_pair(),
-// and each next period goes to the pair whose bounds rose most in its last one), bounds the
-// final aggregate from below with what it has seen so far, and once the bound reaches the
-// threshold abandons the candidate and reports the bound.
+// at a time (bounded_cost(): each next period goes to the scenario whose bound rose most in
+// its last one), bounds the final aggregate from below with what it has seen so far, and once
+// the bound reaches the threshold abandons the candidate and reports the bound.
 //
 // Why the bounds hold: every scenario-cost term is a non-negative weight times a metric that
 // can only grow as samples are added (sums of squares over the fixed final sample count,
@@ -104,11 +103,9 @@ struct BoundedCost {
 };
 
 /// The cost of one candidate over its scenarios, or a proof that it is >= `threshold`. The
-/// scenarios go in fixed pairs (0, 1), (2, 3), ... (the last alone when their number is odd),
-/// whose two rollouts advance together (advance_pair(): same results as one at a time, their
-/// plant dynamics evaluated in SIMD lanes). The rollouts run a period at a time: first every
-/// pair's first `period` samples, then always the pair whose unfinished scenarios' cost bounds
-/// rose most in total over their last period (ties: the first). As soon
+/// rollouts run a period at a time: first every scenario's first `period` samples (two at a
+/// time, side by side: advance_pair()), then always the scenario whose cost bound rose most
+/// over its own last period (ties: the first). As soon
 /// as the mean of the scenario bounds (exact costs for the finished ones) reaches the
 /// threshold, up to a relative margin of 1e-9 against rounding, the running rollouts are
 /// abandoned and that mean is the result (pruned). A few scenarios usually carry most of a
