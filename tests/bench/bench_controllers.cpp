@@ -154,12 +154,13 @@ void BM_RbfFosmcRollout2sRk4PruningMonitor(benchmark::State& st) {
 }
 BENCHMARK(BM_RbfFosmcRollout2sRk4PruningMonitor)->Unit(benchmark::kMillisecond);
 
-// Two scenarios of one candidate (nominal and the seed's unknown 300 g payload) under the
-// pruning evaluator's bounded_cost(), as above: range(0) = 0 runs them one at a time (two
-// calls), 1 in one call, which advances them side by side (advance_pair(): both plants'
-// dynamics in SIMD lanes). Time per iteration is for both rollouts; the counter
-// s_per_rollout is half of it.
-void BM_RbfFosmcTwoScenarios2sRk4(benchmark::State& st) {
+// Two candidates' 2 s rollouts (the default gains on the nominal plant, and on the plant with
+// the seed's unknown 300 g payload) under the pruning evaluator's bounded_cost(), as above:
+// range(0) = 0 evaluates them one after the other (two bounded_cost() calls), 1 together
+// (bounded_cost_pair(), which advances them side by side with advance_pair(): both plants'
+// dynamics in SIMD lanes). Time per iteration is for both rollouts; the counter s_per_rollout
+// is half of it.
+void BM_RbfFosmcTwoCandidates2sRk4(benchmark::State& st) {
   controllers::ControllerSettings cs;
   cs.rbf.enabled = true;
   const auto c = controllers::make_controller("fosmc", model(), cs);
@@ -174,19 +175,23 @@ void BM_RbfFosmcTwoScenarios2sRk4(benchmark::State& st) {
   const tuner::ObjectiveSpec objective;
   const int period = tuner::rollout_samples(sim) / tuner::kPrunePeriods;
   tuner::Trace trace[2];
-  std::vector<tuner::RolloutResult> results;
+  std::vector<tuner::RolloutResult> results[2];
   const bool together = st.range(0) == 1;
   for (auto _ : st) {
     tuner::RolloutRun r0(truth[0], *c, p, sc[0], ref, sim, trace[0], false);
     tuner::RolloutRun r1(truth[1], *c, p, sc[1], ref, sim, trace[1], false);
-    const tuner::BoundedScenario both[2] = {{&r0, &truth[0], {}}, {&r1, &truth[1], {}}};
+    const tuner::BoundedScenario one[2] = {{&r0, &truth[0], {}}, {&r1, &truth[1], {}}};
     if (together) {
-      benchmark::DoNotOptimize(
-          tuner::bounded_cost(objective, sim, {both, 2}, 1e300, period, &results).cost);
+      const auto both =
+          tuner::bounded_cost_pair(objective, sim,
+                                   {tuner::BoundedCandidate{{&one[0], 1}, 1e300, &results[0]},
+                                    tuner::BoundedCandidate{{&one[1], 1}, 1e300, &results[1]}},
+                                   period);
+      benchmark::DoNotOptimize(both[0].cost + both[1].cost);
     } else {
-      for (const tuner::BoundedScenario& one : both) {
+      for (int k = 0; k < 2; ++k) {
         benchmark::DoNotOptimize(
-            tuner::bounded_cost(objective, sim, {&one, 1}, 1e300, period, &results).cost);
+            tuner::bounded_cost(objective, sim, {&one[k], 1}, 1e300, period, &results[k]).cost);
       }
     }
   }
@@ -195,7 +200,7 @@ void BM_RbfFosmcTwoScenarios2sRk4(benchmark::State& st) {
       benchmark::Counter(2.0 * static_cast<double>(st.iterations()),
                          benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
-BENCHMARK(BM_RbfFosmcTwoScenarios2sRk4)->Unit(benchmark::kMillisecond)->Arg(0)->Arg(1);
+BENCHMARK(BM_RbfFosmcTwoCandidates2sRk4)->Unit(benchmark::kMillisecond)->Arg(0)->Arg(1);
 
 void BM_RbfFosmcRollout2sSemiImplicitEuler(benchmark::State& st) {
   rbf_fosmc_rollout(st, plant::Integrator::kSemiImplicitEuler);

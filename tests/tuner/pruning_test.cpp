@@ -195,6 +195,80 @@ TEST(Pruning, BoundedCostIsExactBelowTheThresholdAndABoundAbove) {
   EXPECT_GT(abandoned, 0);
 }
 
+// bounded_cost_pair() gives each of two candidates exactly what bounded_cost() gives it alone
+// (cost, pruned flag, every scenario's result), whichever of them is pruned.
+TEST(Pruning, BoundedCostPairEqualsTwoSeparateCalls) {
+  const TuningProblem p = problem_with_disturbances();
+  Evaluator ev(p, 1);
+  const plant::Model nominal(p.plant);
+  const PreparedReference ref = prepare_reference(nominal, p.reference, p.simulation);
+  std::vector<plant::Model> plants;
+  for (const Scenario& s : p.scenarios) plants.push_back(scenario_plant(nominal, s));
+  const Eigen::VectorXd x0 = ev.initial_point();
+  const controllers::Params params[2] = {ev.params_for(x0),
+                                         ev.params_for(x0 + 0.3 * (ev.bounds().upper - x0))};
+  // The scenarios of candidate c, constructed and not yet advanced.
+  struct Runs {
+    std::vector<Trace> traces;
+    std::vector<std::unique_ptr<RolloutRun>> runs;
+    std::vector<BoundedScenario> sc;
+  };
+  auto make = [&](int c, Runs& r) {
+    r.traces.resize(plants.size());
+    for (size_t s = 0; s < plants.size(); ++s) {
+      r.runs.push_back(std::make_unique<RolloutRun>(plants[s], ev.controller(), params[c],
+                                                    p.scenarios[s], ref, p.simulation, r.traces[s],
+                                                    false));
+      r.sc.push_back({r.runs.back().get(), &plants[s], {}});
+    }
+  };
+  double exact[2];
+  for (int c = 0; c < 2; ++c) {
+    Runs r;
+    make(c, r);
+    std::vector<RolloutResult> res;
+    exact[c] = bounded_cost(p.objective, p.simulation, r.sc, INFINITY, 15, &res).cost;
+    ASSERT_TRUE(std::isfinite(exact[c]));
+  }
+  const double thresholds[][2] = {{INFINITY, 0.5 * exact[1]},
+                                  {0.5 * exact[0], 1.01 * exact[1]},
+                                  {0.5 * exact[0], 0.2 * exact[1]}};
+  for (const auto& thr : thresholds) {
+    BoundedCost alone[2];
+    std::vector<RolloutResult> alone_results[2], pair_results[2];
+    for (int c = 0; c < 2; ++c) {
+      Runs r;
+      make(c, r);
+      alone[c] = bounded_cost(p.objective, p.simulation, r.sc, thr[c], 15, &alone_results[c]);
+    }
+    Runs r0, r1;
+    make(0, r0);
+    make(1, r1);
+    const auto both = bounded_cost_pair(p.objective, p.simulation,
+                                        {BoundedCandidate{r0.sc, thr[0], &pair_results[0]},
+                                         BoundedCandidate{r1.sc, thr[1], &pair_results[1]}},
+                                        15);
+    for (int c = 0; c < 2; ++c) {
+      EXPECT_EQ(both[c].cost, alone[c].cost) << "candidate " << c;
+      EXPECT_EQ(both[c].pruned, alone[c].pruned) << "candidate " << c;
+      ASSERT_EQ(pair_results[c].size(), alone_results[c].size());
+      for (size_t s = 0; s < plants.size(); ++s) {
+        const RolloutResult &a = alone_results[c][s], &b = pair_results[c][s];
+        EXPECT_EQ(a.reason, b.reason);
+        EXPECT_EQ(a.samples, b.samples);
+        EXPECT_EQ(a.stop_time, b.stop_time);
+        if (!std::isnan(a.metrics.joint_rmse) || !std::isnan(b.metrics.joint_rmse)) {
+          EXPECT_EQ(a.metrics.joint_rmse, b.metrics.joint_rmse);
+          EXPECT_EQ(a.metrics.effort, b.metrics.effort);
+        }
+      }
+    }
+    for (int c = 0; c < 2; ++c) {  // the cases the thresholds were chosen for
+      EXPECT_EQ(alone[c].pruned, thr[c] < exact[c]) << "candidate " << c;
+    }
+  }
+}
+
 // A PSO run with pruning equals the unpruned run exactly (best point, cost, history), and
 // pruning saved rollouts.
 TEST(Pruning, PrunedPsoRunIsBitIdenticalToTheUnprunedRun) {

@@ -345,24 +345,44 @@ void Evaluator::evaluate(const Eigen::MatrixXd& X, std::uint64_t run, std::uint6
     };
     std::vector<Outcome> out(static_cast<size_t>(n));
     const int period = std::max(1, rollout_samples(pb.simulation) / kPrunePeriods);
+    // Candidates two at a time (bounded_cost_pair(): each outcome as bounded_cost() alone).
     impl_->arena->execute([&] {
-      tbb::parallel_for(0, n, [&](int i) {
+      tbb::parallel_for(0, (n + 1) / 2, [&](int pair) {
+        const int first = 2 * pair, count = std::min(2, n - first);
         thread_local std::vector<Trace> traces;  // reused: no allocation per candidate
-        if (traces.size() < static_cast<size_t>(ns)) traces.resize(static_cast<size_t>(ns));
+        if (traces.size() < static_cast<size_t>(2 * ns)) traces.resize(static_cast<size_t>(2 * ns));
         std::vector<std::unique_ptr<RolloutRun>> runs;
-        std::vector<BoundedScenario> scenarios;
-        for (int s = 0; s < ns; ++s) {
-          const plant::Model& truth = impl_->true_plants[static_cast<size_t>(s)];
-          runs.push_back(std::make_unique<RolloutRun>(
-              truth, *controller_, prepared.params[static_cast<size_t>(i)],
-              prepared.draws[static_cast<size_t>(s)], impl_->reference, pb.simulation,
-              traces[static_cast<size_t>(s)], false));
-          scenarios.push_back({runs.back().get(), &truth, reference_of(s)});
+        std::vector<BoundedScenario> scenarios;  // candidate first + c's at [c * ns, (c + 1) * ns)
+        scenarios.reserve(static_cast<size_t>(2 * ns));
+        for (int c = 0; c < count; ++c) {
+          const auto i = static_cast<size_t>(first + c);
+          for (int s = 0; s < ns; ++s) {
+            const plant::Model& truth = impl_->true_plants[static_cast<size_t>(s)];
+            runs.push_back(std::make_unique<RolloutRun>(
+                truth, *controller_, prepared.params[i], prepared.draws[static_cast<size_t>(s)],
+                impl_->reference, pb.simulation, traces[static_cast<size_t>(c * ns + s)], false));
+            scenarios.push_back({runs.back().get(), &truth, reference_of(s)});
+          }
         }
-        Outcome& o = out[static_cast<size_t>(i)];
-        o.cost = bounded_cost(pb.objective, pb.simulation, scenarios, (*prune_above)(i), period,
-                              &o.results)
-                     .cost;
+        auto of = [&](int c) {
+          return std::span<const BoundedScenario>(scenarios).subspan(static_cast<size_t>(c * ns),
+                                                                     static_cast<size_t>(ns));
+        };
+        auto threshold = [&](int c) { return (*prune_above)(first + c); };
+        Outcome& o0 = out[static_cast<size_t>(first)];
+        if (count == 2) {
+          Outcome& o1 = out[static_cast<size_t>(first + 1)];
+          const auto both = bounded_cost_pair(pb.objective, pb.simulation,
+                                              {BoundedCandidate{of(0), threshold(0), &o0.results},
+                                               BoundedCandidate{of(1), threshold(1), &o1.results}},
+                                              period);
+          o0.cost = both[0].cost;
+          o1.cost = both[1].cost;
+        } else {
+          o0.cost =
+              bounded_cost(pb.objective, pb.simulation, of(0), threshold(0), period, &o0.results)
+                  .cost;
+        }
       });
     });
     for (int i = 0; i < n; ++i) {

@@ -181,82 +181,154 @@ Metrics metric_lower_bounds(const Trace& prefix, int total_samples, double total
   return all.update(prefix);  // one chunk: the whole prefix
 }
 
+namespace {
+
+// bounded_cost() of one candidate as a resumable sequence of requests "advance this rollout to
+// that many samples", so that a driver can serve two candidates' requests side by side
+// (bounded_cost_pair()). Every decision depends on this candidate's rollouts only.
+class BoundedCostRun {
+ public:
+  BoundedCostRun(const ObjectiveSpec& objective, const SimulationSettings& settings,
+                 std::span<const BoundedScenario> scenarios, double threshold, int period,
+                 std::vector<RolloutResult>* results)
+      : objective_(objective),
+        settings_(settings),
+        scenarios_(scenarios),
+        results_(results),
+        ns_(static_cast<int>(scenarios.size())),
+        samples_(rollout_samples(settings)),
+        period_(period) {
+    constexpr double kMargin = 1e-9;  // the bound vs the final metrics differ by ~1e-15
+    // Sum of scenario costs that proves cost >= threshold.
+    target_ = ns_ * (threshold + kMargin * std::abs(threshold));
+    const double duration = (samples_ - 1) * settings.control_period;
+    results->assign(static_cast<size_t>(ns_), RolloutResult{});
+    bound_.assign(static_cast<size_t>(ns_), 0.0);
+    gain_.assign(static_cast<size_t>(ns_), 0.0);
+    done_.assign(static_cast<size_t>(ns_), 0);
+    acc_.reserve(static_cast<size_t>(ns_));
+    for (const BoundedScenario& sc : scenarios)
+      acc_.emplace_back(*sc.plant, samples_, duration, &objective);
+    if (!std::isfinite(target_)) period_ = samples_;
+  }
+
+  // The next request: every scenario's first period, then always the scenario whose bound rose
+  // most over its own last period (ties: the first). False once the cost is known (then
+  // result() holds it); it stays false.
+  bool next(RolloutRun** run, int* upto) {
+    if (finished_) return false;
+    if (first_ < ns_) {
+      pending_ = first_;
+      *run = scenarios_[static_cast<size_t>(pending_)].run;
+      *upto = period_;
+      return true;
+    }
+    double sum = 0.0;
+    int next = -1;
+    for (int s = 0; s < ns_; ++s) {
+      const auto u = static_cast<size_t>(s);
+      sum += bound_[u];
+      if (!done_[u] && (next < 0 || gain_[u] > gain_[static_cast<size_t>(next)])) next = s;
+    }
+    if (next < 0) {  // every scenario finished: the exact cost
+      out_.cost = aggregate_costs(objective_, bound_);
+      finished_ = true;
+      return false;
+    }
+    if (sum >= target_) {
+      for (int s = 0; s < ns_; ++s) {
+        const auto u = static_cast<size_t>(s);
+        if (done_[u]) continue;
+        scenarios_[u].run->abandon();
+        (*results_)[u] = scenarios_[u].run->finish(false);  // its metrics are not needed
+      }
+      out_.cost = sum / ns_;
+      out_.pruned = true;
+      finished_ = true;
+      return false;
+    }
+    pending_ = next;
+    *run = scenarios_[static_cast<size_t>(next)].run;
+    *upto = (*run)->samples() + period_;
+    return true;
+  }
+
+  // After the rollout of the last request was advanced: its bound (its cost once finished).
+  void advanced() {
+    const auto u = static_cast<size_t>(pending_);
+    const BoundedScenario& sc = scenarios_[u];
+    double b;
+    if (sc.run->running()) {
+      b = scenario_cost_lower_bound(objective_, acc_[u].update(sc.run->trace()), sc.reference);
+    } else {
+      (*results_)[u] = sc.run->finish();
+      b = scenario_cost(objective_, (*results_)[u], sc.reference, settings_.duration);
+      done_[u] = 1;
+    }
+    gain_[u] = b - bound_[u];
+    bound_[u] = b;
+    if (first_ < ns_) ++first_;
+  }
+
+  const BoundedCost& result() const { return out_; }
+
+ private:
+  const ObjectiveSpec& objective_;
+  const SimulationSettings& settings_;
+  std::span<const BoundedScenario> scenarios_;
+  std::vector<RolloutResult>* results_;
+  const int ns_, samples_;
+  int period_;
+  double target_ = 0.0;
+  std::vector<double> bound_, gain_;
+  std::vector<char> done_;
+  std::vector<MetricBoundAccumulator> acc_;
+  int first_ = 0;    // scenarios whose first period has run
+  int pending_ = 0;  // the scenario of the last request
+  bool finished_ = false;
+  BoundedCost out_;
+};
+
+}  // namespace
+
 BoundedCost bounded_cost(const ObjectiveSpec& objective, const SimulationSettings& settings,
                          std::span<const BoundedScenario> scenarios, double threshold, int period,
                          std::vector<RolloutResult>* results) {
-  constexpr double kMargin = 1e-9;  // the bound vs the final metrics differ by ~1e-15
-  const int ns = static_cast<int>(scenarios.size());
-  const int samples = rollout_samples(settings);
-  const double duration = (samples - 1) * settings.control_period;
-  // Sum of scenario costs that proves cost >= threshold.
-  const double target = ns * (threshold + kMargin * std::abs(threshold));
-  results->assign(static_cast<size_t>(ns), RolloutResult{});
-  std::vector<double> bound(static_cast<size_t>(ns), 0.0), gain(static_cast<size_t>(ns), 0.0);
-  std::vector<char> done(static_cast<size_t>(ns), 0);
-  std::vector<MetricBoundAccumulator> acc;
-  acc.reserve(static_cast<size_t>(ns));
-  for (const BoundedScenario& sc : scenarios)
-    acc.emplace_back(*sc.plant, samples, duration, &objective);
-  if (!std::isfinite(target)) period = samples;
-  // Updates scenario s's bound (its cost once finished) after it was advanced.
-  auto update = [&](int s) {
-    const auto u = static_cast<size_t>(s);
-    const BoundedScenario& sc = scenarios[u];
-    double b;
-    if (sc.run->running()) {
-      b = scenario_cost_lower_bound(objective, acc[u].update(sc.run->trace()), sc.reference);
+  BoundedCostRun c(objective, settings, scenarios, threshold, period, results);
+  RolloutRun* run = nullptr;
+  int upto = 0;
+  while (c.next(&run, &upto)) {
+    run->advance(upto);
+    c.advanced();
+  }
+  return c.result();
+}
+
+std::array<BoundedCost, 2> bounded_cost_pair(const ObjectiveSpec& objective,
+                                             const SimulationSettings& settings,
+                                             const std::array<BoundedCandidate, 2>& candidates,
+                                             int period) {
+  BoundedCostRun c[2] = {{objective, settings, candidates[0].scenarios, candidates[0].threshold,
+                          period, candidates[0].results},
+                         {objective, settings, candidates[1].scenarios, candidates[1].threshold,
+                          period, candidates[1].results}};
+  RolloutRun* run[2] = {nullptr, nullptr};
+  int upto[2] = {0, 0};
+  bool more[2] = {c[0].next(&run[0], &upto[0]), c[1].next(&run[1], &upto[1])};
+  while (more[0] || more[1]) {
+    if (more[0] && more[1]) {
+      advance_pair(*run[0], upto[0], *run[1], upto[1]);
     } else {
-      (*results)[u] = sc.run->finish();
-      b = scenario_cost(objective, (*results)[u], sc.reference, settings.duration);
-      done[u] = 1;
+      const int l = more[0] ? 0 : 1;
+      run[l]->advance(upto[l]);
     }
-    gain[u] = b - bound[u];
-    bound[u] = b;
-  };
-  // Runs scenario s up to `upto` samples and updates its bound.
-  auto run = [&](int s, int upto) {
-    scenarios[static_cast<size_t>(s)].run->advance(upto);
-    update(s);
-  };
-  // Every scenario's first period, two at a time side by side (advance_pair(): the same
-  // rollouts, their plants' dynamics in SIMD lanes). No decision is taken before all of them
-  // have run, so this is the order of work one at a time would give, with the same results.
-  for (int s = 0; s < ns; s += 2) {
-    if (s + 1 < ns) {
-      advance_pair(*scenarios[static_cast<size_t>(s)].run,
-                   *scenarios[static_cast<size_t>(s + 1)].run, period);
-      update(s);
-      update(s + 1);
-    } else {
-      run(s, period);
+    for (int l = 0; l < 2; ++l) {
+      if (!more[l]) continue;
+      c[l].advanced();
+      more[l] = c[l].next(&run[l], &upto[l]);
     }
   }
-  BoundedCost out;
-  for (;;) {
-    double sum = 0.0;
-    int next = -1;
-    for (int s = 0; s < ns; ++s) {
-      const auto u = static_cast<size_t>(s);
-      sum += bound[u];
-      if (!done[u] && (next < 0 || gain[u] > gain[static_cast<size_t>(next)])) next = s;
-    }
-    if (next < 0) {  // every scenario finished: the exact cost
-      out.cost = aggregate_costs(objective, bound);
-      return out;
-    }
-    if (sum >= target) {
-      for (int s = 0; s < ns; ++s) {
-        const auto u = static_cast<size_t>(s);
-        if (done[u]) continue;
-        scenarios[u].run->abandon();
-        (*results)[u] = scenarios[u].run->finish(false);  // its metrics are not needed
-      }
-      out.cost = sum / ns;
-      out.pruned = true;
-      return out;
-    }
-    run(next, scenarios[static_cast<size_t>(next)].run->samples() + period);
-  }
+  return {c[0].result(), c[1].result()};
 }
 
 }  // namespace tuner

@@ -264,8 +264,8 @@ struct RolloutRun::Impl {
   void plant_step();
   void begin_plant_step();
   void end_plant_step();
-  /// True if both run, are at the same sample and step their plants alike (advance_pair()).
-  bool pairs_with(const Impl& other) const;
+  /// True if both step their plants alike, so that advance_pair() can pair their steps.
+  bool steps_like(const Impl& other) const;
 
   const plant::Model& model;
   const controllers::Controller& controller;
@@ -524,33 +524,41 @@ void RolloutRun::Impl::end_plant_step() {
   }
 }
 
-bool RolloutRun::Impl::pairs_with(const Impl& o) const {
-  return running && o.running && k == o.k && substeps == o.substeps && dt == o.dt &&
-         settings.integrator == o.settings.integrator && nq == o.nq && nv == o.nv &&
-         n_arm == o.n_arm && mobile == o.mobile && &data != &o.data;
+bool RolloutRun::Impl::steps_like(const Impl& o) const {
+  return substeps == o.substeps && dt == o.dt && settings.integrator == o.settings.integrator &&
+         nq == o.nq && nv == o.nv && n_arm == o.n_arm && mobile == o.mobile && &data != &o.data;
+}
+
+void advance_pair(RolloutRun& a, int samples_a, RolloutRun& b, int samples_b) {
+  RolloutRun::Impl& A = *a.impl_;
+  RolloutRun::Impl& B = *b.impl_;
+  // Lockstep while both run: each rollout does exactly what advance() does (plant step unless
+  // at its first sample, then sample); the two plant steps share their dynamics evaluations.
+  if (&A != &B && A.steps_like(B)) {
+    while (A.running && B.running && A.k < samples_a && B.k < samples_b) {
+      if (A.k > 0 && B.k > 0) {
+        A.begin_plant_step();
+        B.begin_plant_step();
+        const std::array<plant::StepLane<ScenarioForces>, 2> lanes{
+            {{&A.model, &A.data, &A.x, &A.tau, &A.forces},
+             {&B.model, &B.data, &B.x, &B.tau, &B.forces}}};
+        for (int s = 0; s < A.substeps; ++s) plant::step_pair(A.settings.integrator, A.dt, lanes);
+        A.end_plant_step();
+        B.end_plant_step();
+      } else {
+        if (A.k > 0) A.plant_step();
+        if (B.k > 0) B.plant_step();
+      }
+      A.sample();
+      B.sample();
+    }
+  }
+  a.advance(samples_a);  // the rest, one at a time (one stopped or reached its target first)
+  b.advance(samples_b);
 }
 
 void advance_pair(RolloutRun& a, RolloutRun& b, int samples) {
-  RolloutRun::Impl& A = *a.impl_;
-  RolloutRun::Impl& B = *b.impl_;
-  // Lockstep while both run: each rollout does exactly what advance() does (plant step, then
-  // sample), only the two plant steps share their forward-dynamics evaluations.
-  while (A.pairs_with(B) && A.k < samples) {
-    if (A.k > 0) {
-      A.begin_plant_step();
-      B.begin_plant_step();
-      const std::array<plant::StepLane<ScenarioForces>, 2> lanes{
-          {{&A.model, &A.data, &A.x, &A.tau, &A.forces},
-           {&B.model, &B.data, &B.x, &B.tau, &B.forces}}};
-      for (int s = 0; s < A.substeps; ++s) plant::step_pair(A.settings.integrator, A.dt, lanes);
-      A.end_plant_step();
-      B.end_plant_step();
-    }
-    A.sample();
-    B.sample();
-  }
-  a.advance(samples);  // the rest, one at a time (one stopped early, or they never paired)
-  b.advance(samples);
+  advance_pair(a, samples, b, samples);
 }
 
 RolloutRun::RolloutRun(const plant::Model& true_plant, const controllers::Controller& controller,

@@ -103,9 +103,8 @@ struct BoundedCost {
 };
 
 /// The cost of one candidate over its scenarios, or a proof that it is >= `threshold`. The
-/// rollouts run a period at a time: first every scenario's first `period` samples (two at a
-/// time, side by side: advance_pair()), then always the scenario whose cost bound rose most
-/// over its own last period (ties: the first). As soon
+/// rollouts run a period at a time: first every scenario's first `period` samples, then always
+/// the scenario whose cost bound rose most over its own last period (ties: the first). As soon
 /// as the mean of the scenario bounds (exact costs for the finished ones) reaches the
 /// threshold, up to a relative margin of 1e-9 against rounding, the running rollouts are
 /// abandoned and that mean is the result (pruned). A few scenarios usually carry most of a
@@ -116,5 +115,21 @@ struct BoundedCost {
 BoundedCost bounded_cost(const ObjectiveSpec& objective, const SimulationSettings& settings,
                          std::span<const BoundedScenario> scenarios, double threshold, int period,
                          std::vector<RolloutResult>* results);
+
+/// One candidate of bounded_cost_pair(): bounded_cost()'s arguments for it.
+struct BoundedCandidate {
+  std::span<const BoundedScenario> scenarios;
+  double threshold;
+  std::vector<RolloutResult>* results;
+};
+
+/// bounded_cost() of two candidates (distinct rollouts) at once: each result, and each
+/// candidate's order of work, is exactly what bounded_cost() gives it alone. Each step advances
+/// one rollout of each candidate (the one its own order asks for) side by side with
+/// advance_pair(), which evaluates both plants' dynamics in SIMD lanes.
+std::array<BoundedCost, 2> bounded_cost_pair(const ObjectiveSpec& objective,
+                                             const SimulationSettings& settings,
+                                             const std::array<BoundedCandidate, 2>& candidates,
+                                             int period);
 
 }  // namespace tuner

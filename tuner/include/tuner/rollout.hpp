@@ -266,16 +266,19 @@ class RolloutRun {
   RolloutResult finish(bool with_metrics = true);
 
  private:
-  friend void advance_pair(RolloutRun& a, RolloutRun& b, int samples);
+  friend void advance_pair(RolloutRun& a, int samples_a, RolloutRun& b, int samples_b);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
 
-/// a.advance(samples) and b.advance(samples) (two distinct rollouts), with identical results,
-/// but faster: while both run at the same sample with the same step settings and plant
-/// structure, their plant steps go through plant::step_pair() (the two plants' dynamics
-/// evaluated together in SIMD lanes); once one stops, the other goes on alone. The true plants
-/// may differ in parameters (e.g. a payload scenario beside the nominal one).
+/// a.advance(samples_a) and b.advance(samples_b) (two distinct rollouts), with identical
+/// results, but faster: while both run and are short of their targets, and step their plants
+/// alike (step settings, plant structure), they advance in lockstep and their plant steps go
+/// through plant::step_pair() (the two plants' dynamics evaluated together in SIMD lanes); the
+/// rest goes one at a time. They may be at different samples, and their true plants may differ
+/// in parameters (e.g. a payload scenario beside the nominal one).
+void advance_pair(RolloutRun& a, int samples_a, RolloutRun& b, int samples_b);
+/// advance_pair(a, samples, b, samples).
 void advance_pair(RolloutRun& a, RolloutRun& b, int samples);
 
 /// Same with the true plant and the reference already built (what an evaluator calls in its
