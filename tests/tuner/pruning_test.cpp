@@ -142,17 +142,29 @@ TEST(Pruning, EvaluatorReportsExactCostsBelowTheThresholdAndBoundsAbove) {
   for (int i = 0; i < n; ++i) EXPECT_EQ(again(i), exact(i));
 }
 
+// What the bounded_cost() tests share: the problem, its evaluator, reference and true plants.
+struct BoundedSetup {
+  TuningProblem p = problem_with_disturbances();
+  Evaluator ev{p, 1};
+  plant::Model nominal{p.plant};
+  PreparedReference ref = prepare_reference(nominal, p.reference, p.simulation);
+  std::vector<plant::Model> plants = [this] {
+    std::vector<plant::Model> out;
+    for (const Scenario& s : p.scenarios) out.push_back(scenario_plant(nominal, s));
+    return out;
+  }();
+};
+
 // bounded_cost() on its own: with an infinite threshold every scenario runs to its end and the
 // cost is the aggregate of ordinary rollouts, bit for bit; with a threshold below that cost it
 // prunes, reports a value between the threshold and the cost, and abandons what still ran;
 // above the cost it returns the exact cost.
 TEST(Pruning, BoundedCostIsExactBelowTheThresholdAndABoundAbove) {
-  const TuningProblem p = problem_with_disturbances();
-  Evaluator ev(p, 1);
-  const plant::Model nominal(p.plant);
-  const PreparedReference ref = prepare_reference(nominal, p.reference, p.simulation);
-  std::vector<plant::Model> plants;
-  for (const Scenario& s : p.scenarios) plants.push_back(scenario_plant(nominal, s));
+  const BoundedSetup f;
+  const TuningProblem& p = f.p;
+  const Evaluator& ev = f.ev;
+  const PreparedReference& ref = f.ref;
+  const std::vector<plant::Model>& plants = f.plants;
   const controllers::Params params = ev.params_for(ev.initial_point());
   std::vector<double> per;
   for (size_t s = 0; s < plants.size(); ++s) {
@@ -198,12 +210,11 @@ TEST(Pruning, BoundedCostIsExactBelowTheThresholdAndABoundAbove) {
 // bounded_cost_pair() gives each of two candidates exactly what bounded_cost() gives it alone
 // (cost, pruned flag, every scenario's result), whichever of them is pruned.
 TEST(Pruning, BoundedCostPairEqualsTwoSeparateCalls) {
-  const TuningProblem p = problem_with_disturbances();
-  Evaluator ev(p, 1);
-  const plant::Model nominal(p.plant);
-  const PreparedReference ref = prepare_reference(nominal, p.reference, p.simulation);
-  std::vector<plant::Model> plants;
-  for (const Scenario& s : p.scenarios) plants.push_back(scenario_plant(nominal, s));
+  const BoundedSetup f;
+  const TuningProblem& p = f.p;
+  const Evaluator& ev = f.ev;
+  const PreparedReference& ref = f.ref;
+  const std::vector<plant::Model>& plants = f.plants;
   const Eigen::VectorXd x0 = ev.initial_point();
   const controllers::Params params[2] = {ev.params_for(x0),
                                          ev.params_for(x0 + 0.3 * (ev.bounds().upper - x0))};
