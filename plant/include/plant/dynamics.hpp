@@ -69,7 +69,8 @@ struct DynamicsLane {
 /// forward_dynamics() of two states at once, each with its own model and Data: lane l's
 /// result goes to lanes[l].data->eta_dot (nv), bit-identical to forward_dynamics() of that
 /// lane alone (the same code, instantiated for two doubles per SSE2 register: every operation
-/// is the IEEE operation of each lane). About 1.8 times the throughput of two calls. The
+/// is the IEEE operation of each lane). One call took 331-342 ns where two forward_dynamics()
+/// calls took 450-643 ns (bench_plant, docs/plant.md); the kinematics stay scalar per lane. The
 /// models may differ in parameters (masses, friction, limits), not in structure (nq, nv,
 /// links, fixed base): otherwise std::invalid_argument. Of the other results in Data only the
 /// kinematics are updated (not Mbar, h, M_factor, tau_applied, tau_friction, tau_external).

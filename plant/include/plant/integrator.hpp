@@ -111,8 +111,9 @@ struct StepLane {
 
 /// step() of two plants at once, their forward dynamics evaluated together
 /// (forward_dynamics_pair()): each lane's state afterwards is bit-identical to step() of that
-/// lane alone, in about two thirds of the time of two step() calls. The models may differ in
-/// parameters, not in structure (forward_dynamics_pair()).
+/// lane alone; only the dynamics run in SIMD lanes (the stage bookkeeping, external forces and
+/// coordinate rates run per lane). The models may differ in parameters, not in structure
+/// (forward_dynamics_pair()).
 template <typename External = NoExternalForces>
 void step_pair(Integrator method, double dt, const std::array<StepLane<External>, 2>& lanes) {
   auto fd_lane = [&](int l, const VecQ& q, const VecV& eta) {
