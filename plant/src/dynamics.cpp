@@ -451,6 +451,9 @@ const VecV& forward_dynamics(const Model& model, Data& data, const VecQ& q, cons
 void forward_dynamics_pair(const std::array<DynamicsLane, 2>& lanes) {
   const Model& m0 = *lanes[0].model;
   const int nv = m0.nv();
+  if (lanes[0].data == lanes[1].data) {
+    throw std::invalid_argument("forward_dynamics_pair: the two lanes share one Data");
+  }
   for (int l = 0; l < 2; ++l) {
     const DynamicsLane& d = lanes[static_cast<std::size_t>(l)];
     const Model& m = *d.model;

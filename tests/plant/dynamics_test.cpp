@@ -400,7 +400,7 @@ TEST(Dynamics, ForwardDynamicsPairEqualsTwoSingleEvaluationsBitwise) {
   }
 }
 
-TEST(Dynamics, ForwardDynamicsPairRejectsDifferentStructures) {
+TEST(Dynamics, ForwardDynamicsPairRejectsDifferentStructuresAndSharedData) {
   const Model a(default_description()), b(random_spatial_arm(5, 11, false));
   Data da(a), db(b);
   const VecQ qa = VecQ::Zero(a.nq()), qb = VecQ::Zero(b.nq());
@@ -408,6 +408,9 @@ TEST(Dynamics, ForwardDynamicsPairRejectsDifferentStructures) {
   EXPECT_THROW(forward_dynamics_pair({DynamicsLane{&a, &da, &qa, &va, &va, &va},
                                       DynamicsLane{&b, &db, &qb, &vb, &vb, &vb}}),
                std::invalid_argument);
+  EXPECT_THROW(forward_dynamics_pair({DynamicsLane{&a, &da, &qa, &va, &va, &va},
+                                      DynamicsLane{&a, &da, &qa, &va, &va, &va}}),
+               std::invalid_argument);  // one Data for both lanes
 }
 
 // step_pair() is step() of each lane to the last bit, for both integrators, with
