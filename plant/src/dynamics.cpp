@@ -7,6 +7,7 @@
 // acceleration of its origin is (v_dot, v w, 0) in B.
 #include "plant/dynamics.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -441,10 +442,13 @@ const VecV& forward_dynamics(const Model& model, Data& data, const VecQ& q, cons
   data.tau_applied.resize(nv);
   data.tau_friction.resize(nv);
   data.M_factor.resize(nv, nv);
-  data.eta_dot = data.h;
+  // Solved in a local copy of h: eta and tau_cmd may be Data's own vectors (eta_dot among them).
+  double x[kMaxV];
+  std::copy(data.h.data(), data.h.data() + nv, x);
   solve_accelerations<true>(L, data.Mbar.data(), eta.data(), tau_cmd.data(),
-                            data.tau_external.data(), data.eta_dot.data(), data.M_factor.data(),
+                            data.tau_external.data(), x, data.M_factor.data(),
                             data.tau_applied.data(), data.tau_friction.data());
+  data.eta_dot = Eigen::Map<const VecV>(x, nv);
   return data.eta_dot;
 }
 

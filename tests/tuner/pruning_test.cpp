@@ -104,7 +104,7 @@ TEST(Pruning, PrefixBoundsNeverExceedTheFinalMetrics) {
 TEST(Pruning, EvaluatorReportsExactCostsBelowTheThresholdAndBoundsAbove) {
   const TuningProblem p = problem_with_disturbances();
   Evaluator ev(p, 2);
-  const int n = 8;
+  const int n = 9;  // odd: the evaluator's last candidate goes alone, the others in pairs
   Eigen::MatrixXd X(ev.bounds().dimension(), n);
   // Around the default gains (mostly completed rollouts, a spread of costs).
   const Eigen::VectorXd range = ev.bounds().upper - ev.bounds().lower;

@@ -300,26 +300,36 @@ TEST(RolloutTest, AdvancePairEqualsTwoSeparateRollouts) {
        {fosmc.get(), fosmc->default_params(), &plain}},
       {{ct.get(), diverging, &plain}, {fosmc.get(), fosmc->default_params(), &disturbed}}};
   for (const auto& [x, y] : pairs) {
-    const plant::Model tx = tuner::scenario_plant(nominal(), *x.sc);
-    const plant::Model ty = tuner::scenario_plant(nominal(), *y.sc);
-    tuner::Trace alone_x, alone_y, pair_x, pair_y;
-    alone_x.record_rbf = alone_y.record_rbf = pair_x.record_rbf = pair_y.record_rbf = true;
-    const auto rx = tuner::rollout_prepared(tx, *x.c, x.p, *x.sc, ref, sim, &alone_x);
-    const auto ry = tuner::rollout_prepared(ty, *y.c, y.p, *y.sc, ref, sim, &alone_y);
-    tuner::RolloutRun a(tx, *x.c, x.p, *x.sc, ref, sim, pair_x, true);
-    tuner::RolloutRun b(ty, *y.c, y.p, *y.sc, ref, sim, pair_y, true);
-    for (int n = 50; a.running() || b.running(); n += 50) tuner::advance_pair(a, b, n);
-    const auto px = a.finish(), py = b.finish();
-    EXPECT_TRUE(traces_identical(alone_x, pair_x));
-    EXPECT_TRUE(traces_identical(alone_y, pair_y));
-    // Residual columns 0 .. samples - 2 (one per plant step).
-    auto residuals = [](const tuner::Trace& t) {
-      return tuner::TraceRows(t.rbf_residual.leftCols(t.samples - 1));
-    };
-    EXPECT_TRUE(residuals(alone_x) == residuals(pair_x));
-    EXPECT_TRUE(residuals(alone_y) == residuals(pair_y));
-    same_result(rx, px);
-    same_result(ry, py);
+    for (const int offset : {0, 137}) {
+      const plant::Model tx = tuner::scenario_plant(nominal(), *x.sc);
+      const plant::Model ty = tuner::scenario_plant(nominal(), *y.sc);
+      tuner::Trace alone_x, alone_y, pair_x, pair_y;
+      alone_x.record_rbf = alone_y.record_rbf = pair_x.record_rbf = pair_y.record_rbf = true;
+      const auto rx = tuner::rollout_prepared(tx, *x.c, x.p, *x.sc, ref, sim, &alone_x);
+      const auto ry = tuner::rollout_prepared(ty, *y.c, y.p, *y.sc, ref, sim, &alone_y);
+      tuner::RolloutRun a(tx, *x.c, x.p, *x.sc, ref, sim, pair_x, true);
+      tuner::RolloutRun b(ty, *y.c, y.p, *y.sc, ref, sim, pair_y, true);
+      if (offset > 0) a.advance(offset);  // a ahead: the pair starts at different samples
+      for (int n = 50; a.running() || b.running(); n += 50) {
+        tuner::advance_pair(a, n + offset, b, n);
+      }
+      // Paired in every period both ran through, except the first lockstep sample (one of them
+      // at its first sample, which takes no plant step).
+      EXPECT_EQ(a.paired_steps(), b.paired_steps());
+      EXPECT_EQ(a.paired_steps(), std::min(a.samples() - offset, b.samples()) - 1);
+      const auto px = a.finish(), py = b.finish();
+      EXPECT_TRUE(traces_identical(alone_x, pair_x));
+      EXPECT_TRUE(traces_identical(alone_y, pair_y));
+      // Residual columns 0 .. samples - 2 (one per plant step), when recorded.
+      auto residuals = [](const tuner::Trace& t) {
+        return t.rbf_dim > 0 ? tuner::TraceRows(t.rbf_residual.leftCols(t.samples - 1))
+                             : tuner::TraceRows();
+      };
+      EXPECT_TRUE(residuals(alone_x) == residuals(pair_x));
+      EXPECT_TRUE(residuals(alone_y) == residuals(pair_y));
+      same_result(rx, px);
+      same_result(ry, py);
+    }
   }
   // The second pair really had one partner stop early.
   tuner::Trace t;

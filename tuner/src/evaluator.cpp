@@ -348,13 +348,13 @@ void Evaluator::evaluate(const Eigen::MatrixXd& X, std::uint64_t run, std::uint6
     // Candidates two at a time (bounded_cost_pair(): each outcome as bounded_cost() alone).
     impl_->arena->execute([&] {
       tbb::parallel_for(0, (n + 1) / 2, [&](int pair) {
-        const int first = 2 * pair, count = std::min(2, n - first);
+        const int first = 2 * pair, members = std::min(2, n - first);
         thread_local std::vector<Trace> traces;  // reused: no allocation per candidate
         if (traces.size() < static_cast<size_t>(2 * ns)) traces.resize(static_cast<size_t>(2 * ns));
         std::vector<std::unique_ptr<RolloutRun>> runs;
         std::vector<BoundedScenario> scenarios;  // candidate first + c's at [c * ns, (c + 1) * ns)
         scenarios.reserve(static_cast<size_t>(2 * ns));
-        for (int c = 0; c < count; ++c) {
+        for (int c = 0; c < members; ++c) {
           const auto i = static_cast<size_t>(first + c);
           for (int s = 0; s < ns; ++s) {
             const plant::Model& truth = impl_->true_plants[static_cast<size_t>(s)];
@@ -370,7 +370,7 @@ void Evaluator::evaluate(const Eigen::MatrixXd& X, std::uint64_t run, std::uint6
         };
         auto threshold = [&](int c) { return (*prune_above)(first + c); };
         Outcome& o0 = out[static_cast<size_t>(first)];
-        if (count == 2) {
+        if (members == 2) {
           Outcome& o1 = out[static_cast<size_t>(first + 1)];
           const auto both = bounded_cost_pair(pb.objective, pb.simulation,
                                               {BoundedCandidate{of(0), threshold(0), &o0.results},

@@ -255,6 +255,7 @@ class BoundedCostRun {
 
   // After the rollout of the last request was advanced: its bound (its cost once finished).
   void advanced() {
+    if (finished_) return;  // no request outstanding
     const auto u = static_cast<size_t>(pending_);
     const BoundedScenario& sc = scenarios_[u];
     double b;

@@ -296,6 +296,7 @@ struct RolloutRun::Impl {
   double saturated_for = 0.0;
   int k = 0;  // next sample to record
   bool running = true;
+  int paired_steps = 0;  // plant steps taken side by side with another rollout
 };
 
 namespace {
@@ -545,6 +546,8 @@ void advance_pair(RolloutRun& a, int samples_a, RolloutRun& b, int samples_b) {
         for (int s = 0; s < A.substeps; ++s) plant::step_pair(A.settings.integrator, A.dt, lanes);
         A.end_plant_step();
         B.end_plant_step();
+        ++A.paired_steps;
+        ++B.paired_steps;
       } else {
         if (A.k > 0) A.plant_step();
         if (B.k > 0) B.plant_step();
@@ -584,6 +587,10 @@ bool RolloutRun::running() const {
 
 int RolloutRun::samples() const {
   return impl_->tr.samples;
+}
+
+int RolloutRun::paired_steps() const {
+  return impl_->paired_steps;
 }
 
 void RolloutRun::abandon() {

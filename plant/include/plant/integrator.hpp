@@ -113,7 +113,8 @@ struct StepLane {
 /// (forward_dynamics_pair()): each lane's state afterwards is bit-identical to step() of that
 /// lane alone; only the dynamics run in SIMD lanes (the stage bookkeeping, external forces and
 /// coordinate rates run per lane). The models may differ in parameters, not in structure
-/// (forward_dynamics_pair()).
+/// (forward_dynamics_pair()). Unlike step(), it leaves Mbar, h, M_factor, tau_applied and
+/// tau_friction of each Data as they were (forward_dynamics_pair() does not write them).
 template <typename External = NoExternalForces>
 void step_pair(Integrator method, double dt, const std::array<StepLane<External>, 2>& lanes) {
   auto fd_lane = [&](int l, const VecQ& q, const VecV& eta) {

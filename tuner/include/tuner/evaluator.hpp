@@ -153,7 +153,8 @@ class Evaluator {
   /// batch.pairs()). `take` is called concurrently and must be thread-safe; the ranges it hands
   /// out must be disjoint. Called by executors, from one thread at a time.
   /// poll (optional): called by the calling thread alone, which is one of the threads that run
-  /// pairs: after each of its pairs and every kPollSamples recorded samples inside its
+  /// pairs: after each of its pairs (or two pairs run side by side) and every kPollSamples
+  /// recorded samples inside its
   /// rollouts (a RolloutMonitor that never abandons, so every result is unchanged). For an
   /// executor whose calling thread has other work besides rollouts (tuner::mpi: answering the
   /// other ranks) and must not start a thread for it. The other threads never call it.

@@ -257,6 +257,8 @@ class RolloutRun {
   /// True until the last sample is recorded, an early-stop bound is hit or abandon() is called.
   bool running() const;
   int samples() const;  ///< samples recorded so far
+  /// Control periods whose plant step ran side by side with another rollout's (advance_pair()).
+  int paired_steps() const;
   /// Stops a running rollout at its last recorded sample with StopReason::kAbandoned.
   void abandon();
   const Trace& trace() const;
