@@ -345,10 +345,12 @@ void Evaluator::evaluate(const Eigen::MatrixXd& X, std::uint64_t run, std::uint6
     };
     std::vector<Outcome> out(static_cast<size_t>(n));
     const int period = std::max(1, rollout_samples(pb.simulation) / kPrunePeriods);
-    // Candidates two at a time (bounded_cost_pair(): each outcome as bounded_cost() alone).
+    // Candidates two at a time (bounded_cost_pair(): each outcome as bounded_cost() alone),
+    // unless that would leave threads idle (fewer than two candidates per thread).
+    const int group = n >= 2 * threads_used_ ? 2 : 1;
     impl_->arena->execute([&] {
-      tbb::parallel_for(0, (n + 1) / 2, [&](int pair) {
-        const int first = 2 * pair, members = std::min(2, n - first);
+      tbb::parallel_for(0, (n + group - 1) / group, [&](int g) {
+        const int first = group * g, members = std::min(group, n - first);
         thread_local std::vector<Trace> traces;  // reused: no allocation per candidate
         if (traces.size() < static_cast<size_t>(2 * ns)) traces.resize(static_cast<size_t>(2 * ns));
         std::vector<std::unique_ptr<RolloutRun>> runs;
