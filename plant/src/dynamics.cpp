@@ -442,13 +442,12 @@ const VecV& forward_dynamics(const Model& model, Data& data, const VecQ& q, cons
   data.tau_applied.resize(nv);
   data.tau_friction.resize(nv);
   data.M_factor.resize(nv, nv);
-  // Solved in a local copy of h: eta and tau_cmd may be Data's own vectors (eta_dot among them).
-  double x[kMaxV];
-  std::copy(data.h.data(), data.h.data() + nv, x);
+  // Solved in place in eta_dot (a local copy cost 2-3 % of an RK4 step): eta and tau_cmd must
+  // not be data.eta_dot (dynamics.hpp).
+  data.eta_dot = data.h;
   solve_accelerations<true>(L, data.Mbar.data(), eta.data(), tau_cmd.data(),
-                            data.tau_external.data(), x, data.M_factor.data(),
+                            data.tau_external.data(), data.eta_dot.data(), data.M_factor.data(),
                             data.tau_applied.data(), data.tau_friction.data());
-  data.eta_dot = Eigen::Map<const VecV>(x, nv);
   return data.eta_dot;
 }
 

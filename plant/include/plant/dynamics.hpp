@@ -53,6 +53,7 @@ void saturate(const Model& model, const VecV& tau_cmd, VecV& tau_sat);
 /// Forward dynamics: eta_dot (nv) = Mbar^-1 (sat(tau_cmd) - tau_friction + tau_external - h).
 /// tau_external: generalised external forces (nv), e.g. from wind or surface resistance.
 /// Results and intermediate terms are kept in data (tau_applied, tau_friction, eta_dot).
+/// eta and tau_cmd must not be data.eta_dot (it is written before they are read).
 const VecV& forward_dynamics(const Model& model, Data& data, const VecQ& q, const VecV& eta,
                              const VecV& tau_cmd, const VecV& tau_external);
 
