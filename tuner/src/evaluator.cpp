@@ -354,7 +354,7 @@ void Evaluator::evaluate(const Eigen::MatrixXd& X, std::uint64_t run, std::uint6
         thread_local std::vector<Trace> traces;  // reused: no allocation per candidate
         if (traces.size() < static_cast<size_t>(2 * ns)) traces.resize(static_cast<size_t>(2 * ns));
         std::vector<std::unique_ptr<RolloutRun>> runs;
-        std::vector<BoundedScenario> scenarios;  // candidate first + c's at [c * ns, (c + 1) * ns)
+        std::vector<BoundedScenario> scenarios;  // candidate first + c: [c * ns, (c + 1) * ns)
         scenarios.reserve(static_cast<size_t>(2 * ns));
         for (int c = 0; c < members; ++c) {
           const auto i = static_cast<size_t>(first + c);
