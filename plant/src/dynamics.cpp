@@ -7,7 +7,6 @@
 // acceleration of its origin is (v_dot, v w, 0) in B.
 #include "plant/dynamics.hpp"
 
-#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
