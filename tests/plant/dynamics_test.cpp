@@ -261,6 +261,57 @@ TEST(Dynamics, PassiveEnergyIsConservedByRk4) {
   }
 }
 
+// Each integrator converges at its order on the mobile manipulator (gravity, friction, the
+// arm swinging, the base turning): halving the step divides the error at t = 0.2 s by about
+// 2^4 for RK4 and 2 for semi-implicit Euler (measured: 4.01-4.02 and 1.002-1.008 per halving).
+// The reference is RK4 at a step 50 times finer than the finest one checked. Friction is
+// smoothed over 0.5 rad/s, and the horizon is short, so that the asymptotic rates show at these
+// steps (over 0.5 s the falling arm amplifies errors and the rates at 2-8 ms are irregular).
+TEST(Dynamics, IntegratorsConvergeAtTheirOrders) {
+  ModelDescription d = default_description();
+  d.base.wheel_friction = Friction{0.05, 0.01, 0.5};
+  for (auto& l : d.links) l.friction = Friction{0.05, 0.02, 0.5};
+  const Model m(d);
+  Data data(m);
+  State s0 = zero_state(m);
+  VecV tau(m.nv());
+  for (int i = 0; i < m.nv(); ++i) {
+    s0.eta(i) = 1.0 + 0.3 * i;
+    tau(i) = 0.4 * (i % 2 == 0 ? 1.0 : -1.0);
+  }
+  s0.q(m.arm_q_offset()) = 0.3;
+  s0.q(m.arm_q_offset() + 1) = -0.2;
+  constexpr double T = 0.2;
+  auto run = [&](Integrator method, double dt) {
+    State s = s0;
+    const int n = static_cast<int>(std::lround(T / dt));
+    for (int k = 0; k < n; ++k) step(m, data, method, dt, s, tau);
+    return s;
+  };
+  auto error = [](const State& a, const State& b) {
+    return std::max((a.q - b.q).cwiseAbs().maxCoeff(), (a.eta - b.eta).cwiseAbs().maxCoeff());
+  };
+  struct Case {
+    Integrator method;
+    double dt0;  // coarsest step, s
+    double order;
+  };
+  for (const Case& c :
+       {Case{Integrator::kRk4, 2e-3, 4.0}, Case{Integrator::kSemiImplicitEuler, 2e-3, 1.0}}) {
+    const State ref = run(Integrator::kRk4, c.dt0 / 400.0);
+    double previous = error(run(c.method, c.dt0), ref);
+    for (double dt = c.dt0 / 2; dt >= c.dt0 / 8; dt /= 2) {
+      const double e = error(run(c.method, dt), ref);
+      const double rate = std::log2(previous / e);
+      EXPECT_NEAR(rate, c.order, 0.1)
+          << to_string(c.method) << " dt = " << dt << ": error " << previous << " -> " << e;
+      previous = e;
+    }
+    // The motion is not trivial: the arm and the base move well away from the start.
+    EXPECT_GT(error(ref, s0), 0.2) << to_string(c.method);
+  }
+}
+
 TEST(Dynamics, ConstraintsAnnihilateNullspace) {
   const Model m(default_description());
   common::Rng rng(8);
