@@ -153,6 +153,21 @@ struct BoundedSetup {
     for (const Scenario& s : p.scenarios) out.push_back(scenario_plant(nominal, s));
     return out;
   }();
+  // One candidate's scenarios, constructed and not yet advanced.
+  struct Runs {
+    std::vector<Trace> traces;
+    std::vector<std::unique_ptr<RolloutRun>> runs;
+    std::vector<BoundedScenario> sc;
+  };
+  void make_runs(const controllers::Params& params, Runs& r) const {
+    r.traces.resize(plants.size());
+    for (size_t s = 0; s < plants.size(); ++s) {
+      r.runs.push_back(std::make_unique<RolloutRun>(plants[s], ev.controller(), params,
+                                                    p.scenarios[s], ref, p.simulation, r.traces[s],
+                                                    false));
+      r.sc.push_back({r.runs.back().get(), &plants[s], {}});
+    }
+  }
 };
 
 // bounded_cost() on its own: with an infinite threshold every scenario runs to its end and the
@@ -175,15 +190,9 @@ TEST(Pruning, BoundedCostIsExactBelowTheThresholdAndABoundAbove) {
   const double exact = aggregate_costs(p.objective, per);
   ASSERT_TRUE(std::isfinite(exact));
   auto bounded = [&](double threshold, std::vector<RolloutResult>* results) {
-    std::vector<Trace> traces(plants.size());
-    std::vector<std::unique_ptr<RolloutRun>> runs;
-    std::vector<BoundedScenario> sc;
-    for (size_t s = 0; s < plants.size(); ++s) {
-      runs.push_back(std::make_unique<RolloutRun>(
-          plants[s], ev.controller(), params, p.scenarios[s], ref, p.simulation, traces[s], false));
-      sc.push_back({runs.back().get(), &plants[s], {}});
-    }
-    return bounded_cost(p.objective, p.simulation, sc, threshold, 15, results);
+    BoundedSetup::Runs r;
+    f.make_runs(params, r);
+    return bounded_cost(p.objective, p.simulation, r.sc, threshold, 15, results);
   };
   std::vector<RolloutResult> results;
   const BoundedCost all = bounded(INFINITY, &results);
@@ -213,26 +222,12 @@ TEST(Pruning, BoundedCostPairEqualsTwoSeparateCalls) {
   const BoundedSetup f;
   const TuningProblem& p = f.p;
   const Evaluator& ev = f.ev;
-  const PreparedReference& ref = f.ref;
   const std::vector<plant::Model>& plants = f.plants;
   const Eigen::VectorXd x0 = ev.initial_point();
   const controllers::Params params[2] = {ev.params_for(x0),
                                          ev.params_for(x0 + 0.3 * (ev.bounds().upper - x0))};
-  // The scenarios of candidate c, constructed and not yet advanced.
-  struct Runs {
-    std::vector<Trace> traces;
-    std::vector<std::unique_ptr<RolloutRun>> runs;
-    std::vector<BoundedScenario> sc;
-  };
-  auto make = [&](int c, Runs& r) {
-    r.traces.resize(plants.size());
-    for (size_t s = 0; s < plants.size(); ++s) {
-      r.runs.push_back(std::make_unique<RolloutRun>(plants[s], ev.controller(), params[c],
-                                                    p.scenarios[s], ref, p.simulation, r.traces[s],
-                                                    false));
-      r.sc.push_back({r.runs.back().get(), &plants[s], {}});
-    }
-  };
+  using Runs = BoundedSetup::Runs;
+  auto make = [&](int c, Runs& r) { f.make_runs(params[c], r); };
   double exact[2];
   for (int c = 0; c < 2; ++c) {
     Runs r;
