@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <memory>
 #include <set>
+#include <utility>
 
 #include "controllers/gain_file.hpp"
 #include "plant/model_json.hpp"
@@ -357,6 +358,7 @@ JobSpec parse(const json& job, const std::string& file) {
   s.control_period = num(sim, "control_period", s.control_period);
   s.duration = num(sim, "duration", s.duration);
   s.integrator = plant::integrator_from_string(str(sim, "integrator", "rk4"));
+  s.velocity_filter_hz = num(sim, "velocity_filter_hz", s.velocity_filter_hz);
   const json& es = sub(sim, "early_stop");
   s.early_stop.max_base_error = num(es, "max_base_error", s.early_stop.max_base_error);
   s.early_stop.max_joint_error = num(es, "max_joint_error", s.early_stop.max_joint_error);
@@ -373,6 +375,9 @@ JobSpec parse(const json& job, const std::string& file) {
   b.heading = num(base, "heading", 0.0);
   b.start = vec2(base, "start", Eigen::Vector2d::Zero());
   b.length = num(base, "length", std::numeric_limits<double>::infinity());
+  b.start_profile = plant::base_start_from_string(str(base, "start_profile", "ramp"));
+  b.max_acceleration = num(base, "max_acceleration", b.max_acceleration);
+  b.max_jerk = num(base, "max_jerk", b.max_jerk);
   const json& arm = sub(ref, "arm");
   plant::ArmTask& a = spec.reference.arm;
   a.kind = str(arm, "type", "hold") == "circle" ? plant::ArmTask::Kind::kCircle
@@ -402,7 +407,8 @@ JobSpec parse(const json& job, const std::string& file) {
   ObjectiveSpec& o = spec.objective;
   if (has(obj, "terms")) {
     for (const auto& t : obj["terms"]) {
-      o.terms.push_back({str(t, "metric", ""), num(t, "weight", 1.0)});
+      o.terms.push_back({str(t, "metric", ""), num(t, "weight", 1.0),
+                         num(t, "floor", std::numeric_limits<double>::quiet_NaN())});
     }
   } else {
     o.terms = {{"joint_rmse", 1.0}, {"lateral_rmse", 1.0}};
@@ -418,10 +424,19 @@ JobSpec parse(const json& job, const std::string& file) {
                                   : ObjectiveSpec::Aggregation::kMean;
   o.cvar_level = num(obj, "cvar_level", o.cvar_level);
   const json& pen = sub(obj, "penalties");
-  o.chattering = {num(sub(pen, "chattering"), "threshold", 0.0),
-                  num(sub(pen, "chattering"), "weight", 0.0)};
-  o.saturation = {num(sub(pen, "saturation"), "threshold", 0.0),
-                  num(sub(pen, "saturation"), "weight", 0.0)};
+  for (auto [name, p] : {std::pair<const char*, Penalty*>{"chattering", &o.chattering},
+                         {"saturation", &o.saturation},
+                         {"reversal", &o.reversal}}) {
+    p->threshold = num(sub(pen, name), "threshold", p->threshold);
+    p->weight = num(sub(pen, name), "weight", p->weight);
+  }
+  const json& fl = sub(obj, "floors");
+  o.floors.length = num(fl, "length", o.floors.length);
+  o.floors.angle = num(fl, "angle", o.floors.angle);
+  o.floors.time = num(fl, "time", o.floors.time);
+  o.floors.torque = num(fl, "torque", o.floors.torque);
+  o.floors.percent = num(fl, "percent", o.floors.percent);
+  o.floors.fraction = num(fl, "fraction", o.floors.fraction);
   o.failure_penalty = num(obj, "failure_penalty", o.failure_penalty);
 
   if (has(job, "optimizers")) {
@@ -470,7 +485,10 @@ json resolved_json(const JobSpec& spec) {
                {"speed", b.speed},
                {"radius", b.radius},
                {"heading", b.heading},
-               {"start", to_json(b.start)}};
+               {"start", to_json(b.start)},
+               {"start_profile", plant::to_string(b.start_profile)},
+               {"max_acceleration", b.max_acceleration},
+               {"max_jerk", b.max_jerk}};
   if (std::isfinite(b.length)) base["length"] = b.length;
   const plant::ArmTask& a = spec.reference.arm;
   json arm = {{"type", a.kind == plant::ArmTask::Kind::kCircle ? "circle" : "hold"},
@@ -492,7 +510,10 @@ json resolved_json(const JobSpec& spec) {
 
   const ObjectiveSpec& o = spec.objective;
   json terms = json::array();
-  for (const auto& t : o.terms) terms.push_back({{"metric", t.metric}, {"weight", t.weight}});
+  for (const auto& t : o.terms) {
+    terms.push_back({{"metric", t.metric}, {"weight", t.weight}});
+    if (std::isfinite(t.floor)) terms.back()["floor"] = t.floor;
+  }
   j["objective"] = {
       {"terms", terms},
       {"normalise",
@@ -502,7 +523,15 @@ json resolved_json(const JobSpec& spec) {
       {"cvar_level", o.cvar_level},
       {"penalties",
        {{"chattering", {{"threshold", o.chattering.threshold}, {"weight", o.chattering.weight}}},
-        {"saturation", {{"threshold", o.saturation.threshold}, {"weight", o.saturation.weight}}}}},
+        {"saturation", {{"threshold", o.saturation.threshold}, {"weight", o.saturation.weight}}},
+        {"reversal", {{"threshold", o.reversal.threshold}, {"weight", o.reversal.weight}}}}},
+      {"floors",
+       {{"length", o.floors.length},
+        {"angle", o.floors.angle},
+        {"time", o.floors.time},
+        {"torque", o.floors.torque},
+        {"percent", o.floors.percent},
+        {"fraction", o.floors.fraction}}},
       {"failure_penalty", o.failure_penalty}};
 
   j["optimizers"] = json::array();
@@ -521,6 +550,7 @@ json resolved_json(const JobSpec& spec) {
                      {"control_period", s.control_period},
                      {"duration", s.duration},
                      {"integrator", plant::to_string(s.integrator)},
+                     {"velocity_filter_hz", s.velocity_filter_hz},
                      {"early_stop",
                       {{"max_base_error", s.early_stop.max_base_error},
                        {"max_joint_error", s.early_stop.max_joint_error},

@@ -718,6 +718,12 @@ void check_simulation(const json& job, Issues* out) {
       }
     }
   }
+  if (const auto f = number(field(*sim, "velocity_filter_hz"));
+      f && out->clean("/simulation/velocity_filter_hz") && *f >= 0.5 / cp) {
+    out->add("/simulation/velocity_filter_hz",
+             "must be below the Nyquist rate 1 / (2 control_period) = " + number_text(0.5 / cp) +
+                 " Hz, got " + number_text(*f));
+  }
 }
 
 void check_objective(const json& job, Issues* out) {
@@ -748,13 +754,17 @@ void check_objective(const json& job, Issues* out) {
     if (w && !w->is_number()) weights_ok = false;
     total += number(w).value_or(1.0);
   }
-  for (const char* name : {"chattering", "saturation"}) {
+  for (const char* name : {"chattering", "saturation", "reversal"}) {
     const json* pen = field(*obj, "penalties");
     const json* p = pen ? field(*pen, name) : nullptr;
     const std::string pp = std::string("/objective/penalties/") + name;
     if (!p || !out->clean(pp)) continue;
-    const double weight = number(field(*p, "weight")).value_or(0.0);
-    const double threshold = number(field(*p, "threshold")).value_or(0.0);
+    const jobs::ObjectiveSpec defaults;  // saturation and reversal on, chattering off
+    const jobs::Penalty& d = std::string(name) == "chattering"   ? defaults.chattering
+                       : std::string(name) == "saturation" ? defaults.saturation
+                                                           : defaults.reversal;
+    const double weight = number(field(*p, "weight")).value_or(d.weight);
+    const double threshold = number(field(*p, "threshold")).value_or(d.threshold);
     if (weight > 0 && !(threshold > 0)) {
       out->add(pp + "/threshold",
                "must be > 0 when weight > 0 (the penalty is weight * max(0, "

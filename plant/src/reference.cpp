@@ -1,6 +1,7 @@
 #include "plant/reference.hpp"
 
 #include <Eigen/SVD>
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -39,12 +40,44 @@ BaseReference BaseReference::seed_run(double speed) {
   return r;
 }
 
+double BaseReference::ramp_time() const {
+  if (start_profile == Start::kStep || kind == Kind::kHold || !(speed > 0.0)) return 0.0;
+  // tau' = 3u^2 - 2u^3 gives a peak acceleration 1.5 v / T and a peak jerk 6 v / T^2.
+  return std::max(1.5 * speed / max_acceleration, std::sqrt(6.0 * speed / max_jerk));
+}
+
+bool BaseReference::IsValid(std::string* why) const {
+  auto fail = [&](const std::string& m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (!(std::isfinite(speed) && speed >= 0.0)) return fail("speed: must be finite and >= 0");
+  if (start_profile == Start::kRamp) {
+    if (!(std::isfinite(max_acceleration) && max_acceleration > 0.0))
+      return fail("max_acceleration: must be finite and > 0 (m/s^2)");
+    if (!(std::isfinite(max_jerk) && max_jerk > 0.0))
+      return fail("max_jerk: must be finite and > 0 (m/s^3)");
+  }
+  return true;
+}
+
 BaseReferenceSample BaseReference::sample(double t) const {
+  // Time warp tau(t) and its time derivatives g, gd, gdd (first, second, third).
+  double tau = t, g = 1.0, gd = 0.0, gdd = 0.0;
+  const double T = ramp_time();
+  if (T > 0.0 && t < T) {
+    const double u = std::max(t, 0.0) / T;
+    tau = T * u * u * u * (1.0 - 0.5 * u);
+    g = u * u * (3.0 - 2.0 * u);
+    gd = 6.0 * u * (1.0 - u) / T;
+    gdd = 6.0 * (1.0 - 2.0 * u) / (T * T);
+  } else if (T > 0.0) {
+    tau = t - 0.5 * T;
+  }
+  // Full-speed path P(tau) and its derivatives P1, P2, P3 with respect to tau.
+  Eigen::Vector2d P = start, P1 = Eigen::Vector2d::Zero(), P2 = Eigen::Vector2d::Zero(),
+                  P3 = Eigen::Vector2d::Zero();
   BaseReferenceSample s;
-  s.p = start;
-  s.v.setZero();
-  s.a.setZero();
-  s.j.setZero();
   s.heading = heading;
   switch (kind) {
     case Kind::kHold:
@@ -53,36 +86,43 @@ BaseReferenceSample BaseReference::sample(double t) const {
       double sh, ch;
       sin_cos(heading, &sh, &ch);
       const Eigen::Vector2d u(ch, sh);
-      const double dist = std::min(speed * t, length);
-      s.p = start + dist * u;
-      if (speed * t < length) s.v = speed * u;
+      const double dist = std::min(speed * tau, length);
+      P = start + dist * u;
+      if (speed * tau < length) P1 = speed * u;
       break;
     }
     case Kind::kCircle: {
       const double w = (counter_clockwise ? 1.0 : -1.0) * speed / radius;
-      const double th = heading + w * t;
+      const double th = heading + w * tau;
       double st, ct;
       sin_cos(th, &st, &ct);
       const Eigen::Vector2d e(ct, st), n(-st, ct);
-      s.p = start + radius * e;
-      s.v = radius * w * n;
-      s.a = -radius * w * w * e;
-      s.j = -radius * w * w * w * n;
+      P = start + radius * e;
+      P1 = radius * w * n;
+      P2 = -radius * w * w * e;
+      P3 = -radius * w * w * w * n;
       break;
     }
     case Kind::kFigureEight: {
-      // Lemniscate of Gerono: x = A sin(W t), y = A/2 sin(2 W t), W = speed / A.
+      // Lemniscate of Gerono: x = A sin(W tau), y = A/2 sin(2 W tau), W = speed / A.
       const double A = radius, W = speed / radius;
       double s1, c1, s2, c2;
-      sin_cos(W * t, &s1, &c1);
-      sin_cos(2 * W * t, &s2, &c2);
-      s.p = start + Eigen::Vector2d(A * s1, 0.5 * A * s2);
-      s.v = Eigen::Vector2d(A * W * c1, A * W * c2);
-      s.a = Eigen::Vector2d(-A * W * W * s1, -2 * A * W * W * s2);
-      s.j = Eigen::Vector2d(-A * W * W * W * c1, -4 * A * W * W * W * c2);
+      sin_cos(W * tau, &s1, &c1);
+      sin_cos(2 * W * tau, &s2, &c2);
+      P = start + Eigen::Vector2d(A * s1, 0.5 * A * s2);
+      P1 = Eigen::Vector2d(A * W * c1, A * W * c2);
+      P2 = Eigen::Vector2d(-A * W * W * s1, -2 * A * W * W * s2);
+      P3 = Eigen::Vector2d(-A * W * W * W * c1, -4 * A * W * W * W * c2);
       break;
     }
   }
+  // Chain rule (exact for the step profile: g = 1, gd = gdd = 0).
+  s.p = P;
+  s.v = g * P1;
+  s.a = (g * g) * P2 + gd * P1;
+  s.j = (g * g * g) * P3 + (3.0 * g * gd) * P2 + gdd * P1;
+  // At rest (the start of a ramp) the heading is the path tangent, where the base will go.
+  if (P1.squaredNorm() > 0.0) s.heading = std::atan2(P1.y(), P1.x());
   fill_derived(s);
   return s;
 }
@@ -99,6 +139,17 @@ std::string to_string(BaseReference::Kind k) {
       return "hold";
   }
   return "unknown";
+}
+
+std::string to_string(BaseReference::Start s) {
+  return s == BaseReference::Start::kStep ? "step" : "ramp";
+}
+
+BaseReference::Start base_start_from_string(const std::string& name) {
+  if (name == "ramp") return BaseReference::Start::kRamp;
+  if (name == "step") return BaseReference::Start::kStep;
+  throw std::invalid_argument("unknown start profile \"" + name +
+                              "\": allowed values are ramp, step");
 }
 
 BaseReference::Kind base_reference_kind_from_string(const std::string& name) {

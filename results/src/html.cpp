@@ -22,6 +22,14 @@ std::string html_page(const std::string& title, const std::string& body) {
          "code{font-size:12px}\n"
          ".plots{display:flex;flex-wrap:wrap;gap:12px}.plots svg{border:1px solid #ddd}\n"
          ".note{color:#666;font-style:italic}\n"
+         ".verdict{padding:6px 10px;border-radius:4px;font-weight:bold}"
+         ".verdict.pass{background:#e6f4e6;color:#1a5e1a}.verdict.fail{background:#fbeaea;"
+         "color:#8a1c1c}\n"
+         "li.warning{color:#8a1c1c}li.info{color:#555}li span.advice{color:#333;display:block;"
+         "font-size:13px}\n"
+         ".range{display:inline-block;width:160px;height:10px;background:#eee;position:relative;"
+         "border:1px solid #bbb;vertical-align:middle}.range i{position:absolute;top:-3px;width:3px;"
+         "height:16px;background:#246}.range.edge i{background:#c22}\n"
          "</style>\n</head>\n<body>\n" +
          body + "</body>\n</html>\n";
 }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 
 #include "results/export.hpp"
@@ -84,6 +85,84 @@ std::string metrics_tables(const json& run, const char* key, const std::string& 
   return "<h3>" + svg::escape(caption) + "</h3>\n" + html_table(headers, rows);
 }
 
+std::string verdict_section(const json& run) {
+  std::string b = "<section id=\"verdict\"><h2>Verdict</h2>\n";
+  const json d = run.value("diagnostics", json());
+  if (!d.is_object()) {
+    return b + "<p class=\"note\">No diagnostics for this run (interrupted, or a record "
+               "written before diagnostics existed).</p>\n</section>\n";
+  }
+  const bool pass = d.value("pass", false);
+  const json flags = d.value("flags", json::array());
+  size_t warnings = 0;
+  for (const auto& f : flags) warnings += f.value("severity", std::string()) == "warning";
+  b += std::string("<p class=\"verdict ") + (pass ? "pass" : "fail") + "\">" +
+       (pass ? "Passes every deployability check"
+             : std::to_string(warnings) + " deployability warning(s): read them before using "
+                                          "these gains") +
+       "</p>\n";
+  if (!flags.empty()) {
+    b += "<ul>\n";
+    for (const auto& f : flags)
+      b += "<li class=\"" + svg::escape(f.value("severity", std::string())) + "\"><b>" +
+           svg::escape(f.value("severity", std::string())) + "</b> (" +
+           svg::escape(f.value("code", std::string())) + "): " +
+           svg::escape(f.value("message", std::string())) + "<span class=\"advice\">" +
+           svg::escape(f.value("advice", std::string())) + "</span></li>\n";
+    b += "</ul>\n";
+  }
+  // Costs: tuned against the untuned defaults and the reference controller.
+  b += "<h3>Cost of the tuned gains against the defaults and the reference controller</h3>\n";
+  b += html_table({"scenarios", "tuned", "untuned defaults", "reference controller"},
+                  {{"tuning", text(d.value("tuning_cost", json())),
+                    text(d.value("default_tuning_cost", json())),
+                    text(d.value("reference_tuning_cost", json()))},
+                   {"held-out", text(d.value("validation_cost", json())),
+                    text(d.value("default_validation_cost", json())),
+                    text(d.value("reference_validation_cost", json()))}});
+  b += "<p class=\"note\">With normalisation a cost of 1 means as good as the reference "
+       "controller on that scenario. Held-out / tuning = " +
+       svg::escape(text(d.value("heldout_ratio", json()))) + ".</p>\n";
+  // Parameters in their bounds.
+  const json params = d.value("parameters", json::array());
+  if (!params.empty()) {
+    b += "<h3>Tuned parameters in their bounds</h3>\n<table>\n<tr><th>parameter</th>"
+         "<th>value</th><th>lower</th><th>upper</th><th>scale</th><th>where in the range</th>"
+         "</tr>\n";
+    for (const auto& p : params) {
+      const double pos = p.value("position", 0.5);
+      char left[32];
+      std::snprintf(left, sizeof left, "%.1f", std::clamp(pos, 0.0, 1.0) * 100.0 * 0.98);
+      b += "<tr><td>" + svg::escape(p.value("name", std::string())) + "</td><td class=\"num\">" +
+           svg::escape(text(p.value("value", json()))) + "</td><td class=\"num\">" +
+           svg::escape(text(p.value("lower", json()))) + "</td><td class=\"num\">" +
+           svg::escape(text(p.value("upper", json()))) + "</td><td>" +
+           (p.value("log_scale", false) ? "log" : "linear") + "</td><td><span class=\"range" +
+           (p.value("near_bound", false) ? " edge" : "") + "\"><i style=\"left:" + left +
+           "%\"></i></span></td></tr>\n";
+    }
+    b += "</table>\n";
+  }
+  // Actuator figures per scenario and channel.
+  std::vector<std::vector<std::string>> rows;
+  for (const auto& sc : d.value("scenarios", json::array()))
+    for (const auto& c : sc.value("channels", json::array()))
+      rows.push_back({sc.value("scenario", std::string()) +
+                          (sc.value("held_out", false) ? " (held out)" : ""),
+                      c.value("channel", std::string()),
+                      text(c.value("saturation_fraction", json())),
+                      text(c.value("peak_ratio", json())),
+                      text(c.value("total_variation_per_s", json())),
+                      text(c.value("reversal_fraction", json()))});
+  if (!rows.empty()) {
+    b += "<h3>Actuators of the tuned gains</h3>\n";
+    b += html_table({"scenario", "channel", "time at limit (-)", "peak command / limit (-)",
+                     "torque variation (N m/s)", "reversal fraction (-)"},
+                    rows);
+  }
+  return b + "</section>\n";
+}
+
 }  // namespace
 
 std::string render_report_html(const json& record, const ReportInputs& in) {
@@ -110,16 +189,8 @@ std::string render_report_html(const json& record, const ReportInputs& in) {
   if (!in.run_folder.empty()) b += " Run folder <code>" + svg::escape(in.run_folder) + "</code>.";
   b += "</p>\n</section>\n";
 
-  // Provenance.
-  b += "<section id=\"provenance\"><h2>Provenance</h2>\n";
-  {
-    std::vector<std::vector<std::string>> rows;
-    const json provenance = record.value("provenance", json::object());
-    for (const auto& [k, v] : provenance.items()) rows.push_back({k, text(v)});
-    if (!in.run_folder.empty()) rows.push_back({"run_folder", in.run_folder});
-    b += html_table({"field", "value"}, rows);
-  }
-  b += "</section>\n";
+  // Verdict: the deployability diagnostics of the best run (tuner/diagnostics.hpp).
+  b += verdict_section(best_run);
 
   // Best gains.
   b += "<section id=\"gains\"><h2>Best gains</h2>\n";
@@ -231,6 +302,18 @@ std::string render_report_html(const json& record, const ReportInputs& in) {
   b += metrics_tables(best_run, "tuning", "Tuning scenarios");
   b += metrics_tables(best_run, "validation", "Held-out scenarios");
   b += "</section>\n";
+
+  // Provenance.
+  b += "<section id=\"provenance\"><h2>Provenance</h2>\n";
+  {
+    std::vector<std::vector<std::string>> rows;
+    const json provenance = record.value("provenance", json::object());
+    for (const auto& [k, v] : provenance.items()) rows.push_back({k, text(v)});
+    if (!in.run_folder.empty()) rows.push_back({"run_folder", in.run_folder});
+    b += html_table({"field", "value"}, rows);
+  }
+  b += "</section>\n";
+
   return html_page(title, b);
 }
 

@@ -11,7 +11,7 @@ trap 'rm -rf "$tmp"' EXIT
 best_values() { python3 -c 'import json,sys; r=json.load(open(sys.argv[1])); print(json.dumps([x["best_values"] for x in r["runs"]]), json.dumps([x["tuning_cost"] for x in r["runs"]]))' "$1"; }
 
 # 1. Examples with a reduced budget.
-for job in quickstart robustness optimizer-comparison; do
+for job in quickstart sensor-noise robustness optimizer-comparison; do
   extra=(--budget 6)
   # SSA needs a budget above its population (50 in this job).
   [ "$job" = optimizer-comparison ] && extra=(--seed 2 --budget 60)

@@ -29,7 +29,7 @@ sim() {  # sim OUT ARGS...: simulate, accepting exit 3 (the rollout stopped earl
   set -e
   test "$code" -eq 0 -o "$code" -eq 3
 }
-for scenario in nominal payload noisy wind; do
+for scenario in nominal payload crosswind noisy gusts heavier; do
   sim "$tmp/$scenario.json" --scenario "$scenario"
 done
 sim "$tmp/noisy_seed999.json" --scenario noisy --seed 999

@@ -59,11 +59,71 @@ TEST(Objective, NormalisedTermsAndHinges) {
   r.metrics.joint_rmse = 0.5;
   r.metrics.chattering = 150.0;
   const std::vector<double> ref = {0.25, 1.0};
-  EXPECT_DOUBLE_EQ(scenario_cost(o, r, ref, 2.0), 2.0 * 0.5 / 0.25 + 3.0 * 0.5);
+  // Normalised terms are divided by the sum of the weights (2): 1 = as good as the reference.
+  EXPECT_DOUBLE_EQ(scenario_cost(o, r, ref, 2.0), (2.0 * 0.5 / 0.25) / 2.0 + 3.0 * 0.5);
   std::string why;
   o.terms.push_back({"no_such_metric", 1.0});
   EXPECT_FALSE(o.IsValid(&why));
   EXPECT_NE(why.find("terms[2].metric"), std::string::npos) << why;
+}
+
+TEST(Objective, TheReferenceItselfCostsOneWhateverTheWeights) {
+  ObjectiveSpec o;
+  o.terms = {{"joint_rmse", 3.0}, {"base_rmse", 0.5}};
+  RolloutResult r;
+  r.metrics.joint_rmse = 2e-3;
+  r.metrics.base_rmse = 7e-4;
+  const std::vector<double> ref = {2e-3, 7e-4};
+  EXPECT_DOUBLE_EQ(scenario_cost(o, r, ref, 4.0), 1.0);
+}
+
+TEST(Objective, FloorsInPhysicalUnitsScaleWithTheMetric) {
+  ObjectiveSpec o;
+  o.terms = {{"joint_rmse", 1.0},  {"base_iae", 1.0},      {"ee_ise", 1.0},
+             {"joint_itae", 1.0},  {"rise_time", 1.0},     {"overshoot_percent", 1.0},
+             {"effort", 1.0},      {"reversal_fraction", 1.0}, {"lateral_rmse", 1.0, 5e-3}};
+  const double T = 4.0;
+  EXPECT_DOUBLE_EQ(term_floor(o, 0, T), 1e-4);               // rad
+  EXPECT_DOUBLE_EQ(term_floor(o, 1, T), 1e-4 * T);           // m s
+  EXPECT_DOUBLE_EQ(term_floor(o, 2, T), 1e-8 * T);           // m^2 s
+  EXPECT_DOUBLE_EQ(term_floor(o, 3, T), 0.5 * 1e-4 * T * T); // rad s^2
+  EXPECT_DOUBLE_EQ(term_floor(o, 4, T), 1e-3);               // s
+  EXPECT_DOUBLE_EQ(term_floor(o, 5, T), 0.1);                // %
+  EXPECT_DOUBLE_EQ(term_floor(o, 6, T), 1e-4 * T);           // N^2 m^2 s
+  EXPECT_DOUBLE_EQ(term_floor(o, 7, T), 1e-3);               // -
+  EXPECT_DOUBLE_EQ(term_floor(o, 8, T), 5e-3);               // the term's own floor
+  o.floors.angle = 2e-4;
+  EXPECT_DOUBLE_EQ(term_floor(o, 3, T), 0.5 * 2e-4 * T * T);
+}
+
+TEST(Objective, ARoundOffReferenceDoesNotDominateAndSubFloorErrorsCountAsTheFloor) {
+  ObjectiveSpec o;  // joint_rmse + lateral_rmse, floors 1e-4 rad and 1e-4 m
+  RolloutResult r;
+  r.metrics.joint_rmse = 5e-4;
+  r.metrics.lateral_rmse = 1e-18;  // round-off: a straight run that nothing pushes sideways
+  const std::vector<double> ref = {1e-3, 3e-19};
+  // (5e-4 / 1e-3 + 1e-4 / 1e-4) / 2: the unexcited lateral term costs 1, not 1e-18 / 3e-19.
+  EXPECT_DOUBLE_EQ(scenario_cost(o, r, ref, 2.0), (0.5 + 1.0) / 2.0);
+  // No reward below the floor: 1e-9 rad costs what 1e-4 rad costs.
+  RolloutResult better = r;
+  better.metrics.joint_rmse = 1e-9;
+  RolloutResult at_floor = r;
+  at_floor.metrics.joint_rmse = 1e-4;
+  EXPECT_EQ(scenario_cost(o, better, ref, 2.0), scenario_cost(o, at_floor, ref, 2.0));
+}
+
+TEST(Objective, APeriodTwoLimitCycleCostsMoreThanSmoothControlOfEqualTracking) {
+  ObjectiveSpec o;  // default penalties: saturation (0.02, 1) and reversal (0.1, 1) hinges on
+  RolloutResult smooth, cycling;
+  smooth.metrics.joint_rmse = cycling.metrics.joint_rmse = 2e-4;
+  smooth.metrics.lateral_rmse = cycling.metrics.lateral_rmse = 3e-4;
+  cycling.metrics.reversal_fraction = 0.999;  // torque reverses at every step
+  cycling.metrics.saturation_fraction = 0.33;
+  const std::vector<double> ref = {1e-3, 1e-3};
+  const double cs = scenario_cost(o, smooth, ref, 2.0), cc = scenario_cost(o, cycling, ref, 2.0);
+  EXPECT_DOUBLE_EQ(cs, (0.2 + 0.3) / 2.0);
+  EXPECT_DOUBLE_EQ(cc, cs + (0.999 / 0.1 - 1.0) + (0.33 / 0.02 - 1.0));
+  EXPECT_GT(cc, 10.0 * cs);
 }
 
 TEST(Evaluator, CommonRandomNumbersWithinABatch) {

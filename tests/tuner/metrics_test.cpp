@@ -15,6 +15,8 @@
 #include <string>
 #include <vector>
 
+#include "common/random.hpp"
+
 namespace tuner {
 namespace {
 
@@ -299,6 +301,33 @@ TEST(MetricsEffort, SaturationFractionOfKnownSignals) {
               zoh_tolerance);
   EXPECT_THROW(saturation_fraction(t, tau, 0.0), std::invalid_argument);
   EXPECT_THROW(saturation_fraction(t, tau, 10.0, 1.0), std::invalid_argument);
+}
+
+TEST(MetricsEffort, ReversalFractionOfKnownSignals) {
+  // Period-2 limit cycle +a, -a, ...: every interior increment reverses the previous one.
+  std::vector<double> cycle(1001), ramp(1001), sine(1001);
+  for (int k = 0; k <= 1000; ++k) {
+    cycle[k] = k % 2 == 0 ? 2.0 : -2.0;
+    ramp[k] = 0.01 * k;
+    sine[k] = std::sin(2 * std::numbers::pi * k / 200.0);  // 5 periods of 200 samples
+  }
+  EXPECT_DOUBLE_EQ(reversal_fraction(cycle, 0.0), 1.0);
+  EXPECT_DOUBLE_EQ(reversal_fraction(ramp, 0.0), 0.0);
+  // A sine's increment changes sign twice per period, at its peaks: 10 of 999 interior samples.
+  EXPECT_NEAR(reversal_fraction(sine, 0.0), 10.0 / 999.0, 1.0 / 999.0);
+  // Increments inside the deadband do not count: a 2 mN m wiggle under a 5 mN m deadband.
+  std::vector<double> wiggle(cycle.size());
+  for (size_t k = 0; k < wiggle.size(); ++k) wiggle[k] = 3.0 + 1e-3 * cycle[k];
+  EXPECT_DOUBLE_EQ(reversal_fraction(wiggle, 5e-3), 0.0);
+  EXPECT_DOUBLE_EQ(reversal_fraction(wiggle, 1e-3), 1.0);
+  // White noise: successive increments n_k+1 - n_k and n_k - n_k-1 have correlation -1/2, so
+  // they differ in sign with probability 1/2 + asin(1/2) / pi = 2/3.
+  common::Rng rng(42);
+  std::vector<double> noise(200001);
+  for (double& v : noise) v = rng.normal();
+  EXPECT_NEAR(reversal_fraction(noise, 0.0), 2.0 / 3.0, 0.005);
+  EXPECT_DOUBLE_EQ(reversal_fraction(std::vector<double>{1.0, -1.0}, 0.0), 0.0);  // N < 3
+  EXPECT_THROW(reversal_fraction(cycle, -1.0), std::invalid_argument);
 }
 
 TEST(MetricsEffort, ChatteringOfSquareWave) {

@@ -84,7 +84,7 @@ TEST(Pruning, PrefixBoundsNeverExceedTheFinalMetrics) {
           ++checked;
         }
         const double lbc = scenario_cost_lower_bound(
-            p.objective, metric_lower_bounds(prefix, total, T, truth), {});
+            p.objective, metric_lower_bounds(prefix, total, T, truth), {}, p.simulation.duration);
         EXPECT_LE(lbc, scenario_cost(p.objective, r, {}, p.simulation.duration) * (1 + 1e-12));
       }
       const Metrics whole = metric_lower_bounds(tr, total, T, truth);
@@ -93,6 +93,7 @@ TEST(Pruning, PrefixBoundsNeverExceedTheFinalMetrics) {
       EXPECT_NEAR(whole.wheel_rmse, r.metrics.wheel_rmse, 1e-13 * r.metrics.wheel_rmse);
       EXPECT_NEAR(whole.ee_ise, r.metrics.ee_ise, 1e-13 * r.metrics.ee_ise);
       EXPECT_NEAR(whole.chattering, r.metrics.chattering, 1e-13 * r.metrics.chattering);
+      EXPECT_EQ(whole.reversal_fraction, r.metrics.reversal_fraction);
       EXPECT_NEAR(whole.saturation_fraction, r.metrics.saturation_fraction, 1e-13);
     }
   }

@@ -223,3 +223,36 @@ TEST(Minimize, RejectsResizedCosts) {
 
 }  // namespace
 }  // namespace tuner
+
+namespace tuner {
+namespace {
+
+TEST(RandomSearch, FirstCandidateIsTheInitialPointSoItNeverEndsWorseThanTheDefaults) {
+  Bounds b{Eigen::Vector2d(-1, 1e-2), Eigen::Vector2d(1, 1e2), {false, true}};
+  RandomSearchOptions o;
+  o.batch_size = 4;
+  o.max_evaluations = 8;
+  o.initial_point = Eigen::Vector2d(0.25, 3.0);
+  RandomSearch rs(b, o);
+  Eigen::MatrixXd X;
+  rs.ask(&X);
+  EXPECT_EQ(Eigen::VectorXd(X.col(0)), o.initial_point);
+  // The other candidates are the plain sequence's: candidate 1 equals a run without the point.
+  RandomSearchOptions plain = o;
+  plain.initial_point.resize(0);
+  RandomSearch rp(b, plain);
+  Eigen::MatrixXd Y;
+  rp.ask(&Y);
+  EXPECT_EQ(Eigen::VectorXd(X.col(1)), Eigen::VectorXd(Y.col(1)));
+  EXPECT_NE(Eigen::VectorXd(X.col(0)), Eigen::VectorXd(Y.col(0)));
+  // The defaults are the best point when every random candidate is worse.
+  Eigen::VectorXd costs(4);
+  costs << 1.0, 5.0, 6.0, 7.0;
+  rs.tell(costs);
+  EXPECT_EQ(rs.summary().best_x, o.initial_point);
+  o.initial_point = Eigen::Vector3d(0, 1, 2);
+  EXPECT_THROW(RandomSearch(b, o), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace tuner

@@ -53,23 +53,28 @@ tuner::TuningProblem problem_from_job(const jobs::JobSpec& job, const std::strin
   p.simulation.control_period = sim.control_period;
   p.simulation.duration = sim.duration;
   p.simulation.integrator = sim.integrator;
+  p.simulation.velocity_filter_hz = sim.velocity_filter_hz;
   p.simulation.max_base_error = sim.early_stop.max_base_error;
   p.simulation.max_joint_error = sim.early_stop.max_joint_error;
   p.simulation.max_velocity = sim.early_stop.max_velocity;
   p.simulation.max_saturation_time = sim.early_stop.max_saturation_time;
   const jobs::ObjectiveSpec& o = job.objective;
   p.objective.terms.clear();
-  for (const auto& t : o.terms) p.objective.terms.push_back({t.metric, t.weight});
+  for (const auto& t : o.terms) p.objective.terms.push_back({t.metric, t.weight, t.floor});
   p.objective.normalise = o.normalise == jobs::ObjectiveSpec::Normalise::kReferenceController;
   p.objective.aggregation =
       o.aggregation == jobs::ObjectiveSpec::Aggregation::kMean    ? tuner::Aggregation::kMean
       : o.aggregation == jobs::ObjectiveSpec::Aggregation::kWorst ? tuner::Aggregation::kWorst
                                                                   : tuner::Aggregation::kCvar;
   p.objective.cvar_level = o.cvar_level;
-  if (o.chattering.weight > 0)
-    p.objective.chattering = {o.chattering.threshold, o.chattering.weight};
-  if (o.saturation.weight > 0)
-    p.objective.saturation = {o.saturation.threshold, o.saturation.weight};
+  auto hinge = [](const jobs::Penalty& q) {
+    return q.weight > 0 ? tuner::HingePenalty{q.threshold, q.weight} : tuner::HingePenalty{};
+  };
+  p.objective.chattering = hinge(o.chattering);
+  p.objective.saturation = hinge(o.saturation);
+  p.objective.reversal = hinge(o.reversal);
+  p.objective.floors = {o.floors.length, o.floors.angle,   o.floors.time,
+                        o.floors.torque, o.floors.percent, o.floors.fraction};
   p.objective.failure_penalty = o.failure_penalty;
   p.reference_controller_type = o.reference_controller.type;
   p.reference_controller_settings =

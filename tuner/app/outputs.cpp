@@ -81,7 +81,8 @@ json write_outputs(const OutputContext& ctx) {
                            {"best_cost", r["summary"]["best_cost"]},
                            {"tuning_cost", r["tuning_cost"]},
                            {"validation_cost", r["validation_cost"]},
-                           {"evaluations", r["summary"]["evaluations"]}});
+                           {"evaluations", r["summary"]["evaluations"]},
+                           {"diagnostics", r.value("diagnostics", json())}});
   if (ctx.runs.empty()) return out;
 
   // Gain files of the best run (by tuning cost), in the job's formats; gains.json always.

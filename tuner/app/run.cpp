@@ -185,6 +185,21 @@ int run_job(const RunOptions& opt) {
                 << std::setw(14) << num(c["validation_cost"]) << c["summary"]["evaluations"]
                 << "\n";
     }
+    // Deployability diagnostics of every run's final gains: a line per flag.
+    for (const auto& c : completed) {
+      const json& d = c.value("diagnostics", json());
+      if (!d.is_object()) continue;
+      const std::string who =
+          c["optimizer"].get<std::string>() + " seed " + std::to_string(c["seed"].get<std::uint64_t>());
+      if (d.value("pass", false) && d["flags"].empty()) {
+        std::cout << "ok: " << who << ": the tuned gains pass every deployability check\n";
+        continue;
+      }
+      for (const auto& f : d["flags"])
+        std::cout << f["severity"].get<std::string>() << ": " << who << ": "
+                  << f["message"].get<std::string>() << "; " << f["advice"].get<std::string>()
+                  << "\n";
+    }
   }
   return 0;
 }

@@ -177,6 +177,7 @@ std::unique_ptr<Optimizer> make_optimizer(const OptimizerSpec& spec, const Bound
     o.max_evaluations = budget;
     o.seed = seed;
     o.run_index = run_index;
+    if (initial_point.size() == bounds.dimension()) o.initial_point = initial_point;
     require_valid(o, "random");
     return std::make_unique<RandomSearch>(bounds, o);
   }
@@ -261,11 +262,16 @@ RunResult run_tuning(Evaluator& ev, const OptimizerSpec& spec, std::uint64_t see
       res.best_params = ev.fit_rbf(res.best_params, &res.rbf_fit);
     // Final scores use the draws of a batch index no optimizer batch uses.
     const std::uint64_t final_batch = kFinalScoreBatch;
-    res.tuning = ev.score(res.best_params, pb.scenarios, run_index, final_batch, &res.tuning_cost);
+    std::vector<Trace> traces, held_traces;
+    res.tuning = ev.score(res.best_params, pb.scenarios, run_index, final_batch, &res.tuning_cost,
+                          &traces);
     res.validation_cost = std::numeric_limits<double>::quiet_NaN();
     if (!pb.validation.empty())
-      res.validation =
-          ev.score(res.best_params, pb.validation, run_index, final_batch, &res.validation_cost);
+      res.validation = ev.score(res.best_params, pb.validation, run_index, final_batch,
+                                &res.validation_cost, &held_traces);
+    for (Trace& t : held_traces) traces.push_back(std::move(t));
+    res.diagnostics =
+        diagnose(ev, res.best_x, res.tuning, res.validation, traces, run_index, final_batch);
   }
   res.stats = run_stats;
   return res;
@@ -311,6 +317,7 @@ json RunResult::to_json() const {
               {"tuning", scores(tuning)},
               {"validation", scores(validation)},
               {"rbf_fit", fits},
+              {"diagnostics", diagnostics ? diagnostics->to_json() : json(nullptr)},
               {"work", stats_json(stats)}};
 }
 

@@ -159,6 +159,8 @@ Evaluator::Evaluator(const TuningProblem& problem, int threads)
           // A failed or undefined reference value falls back to 1 (the term is then absolute).
           v.push_back(r.completed() && std::isfinite(m) ? m : 1.0);
         }
+        reference_costs_.push_back(
+            scenario_cost(problem.objective, r, v, problem.simulation.duration));
         reference_values_.push_back(v);
       }
     };
@@ -415,13 +417,14 @@ void Evaluator::evaluate(const Eigen::MatrixXd& X, std::uint64_t run, std::uint6
 std::vector<ScenarioScore> Evaluator::score(const controllers::Params& params,
                                             const std::vector<Scenario>& scenarios,
                                             std::uint64_t run, std::uint64_t batch,
-                                            double* aggregate) {
+                                            double* aggregate, std::vector<Trace>* traces) {
   const TuningProblem& pb = *problem_;
   const bool validation = &scenarios == &pb.validation;
   const auto& plants = validation ? impl_->validation_plants : impl_->true_plants;
   if (&scenarios != &pb.validation && &scenarios != &pb.scenarios)
     throw std::invalid_argument("score: pass problem().scenarios or problem().validation");
   std::vector<ScenarioScore> out(scenarios.size());
+  if (traces) traces->assign(scenarios.size(), Trace{});
   impl_->arena->execute([&] {
     tbb::parallel_for(0, static_cast<int>(scenarios.size()), [&](int s) {
       const Scenario d = scenario_with_draws(scenarios[static_cast<size_t>(s)], pb.job_seed, run,
@@ -429,7 +432,8 @@ std::vector<ScenarioScore> Evaluator::score(const controllers::Params& params,
       ScenarioScore& sc = out[static_cast<size_t>(s)];
       sc.scenario = scenarios[static_cast<size_t>(s)].name;
       sc.result = rollout_prepared(plants[static_cast<size_t>(s)], *controller_, params, d,
-                                   impl_->reference, pb.simulation, nullptr);
+                                   impl_->reference, pb.simulation,
+                                   traces ? &(*traces)[static_cast<size_t>(s)] : nullptr);
     });
   });
   std::vector<double> costs;

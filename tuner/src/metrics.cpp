@@ -321,6 +321,18 @@ double chattering(std::span<const double> t, std::span<const double> tau) {
   return total_variation / (t.back() - t.front());
 }
 
+double reversal_fraction(std::span<const double> tau, double deadband) {
+  if (!(deadband >= 0.0)) fail("reversal_fraction", "deadband: must be >= 0");
+  if (tau.size() < 3) return 0.0;
+  std::size_t reversals = 0;
+  for (std::size_t k = 1; k + 1 < tau.size(); ++k) {
+    const double d0 = tau[k] - tau[k - 1], d1 = tau[k + 1] - tau[k];
+    if (std::abs(d0) > deadband && std::abs(d1) > deadband && (d0 < 0.0) != (d1 < 0.0))
+      ++reversals;
+  }
+  return static_cast<double>(reversals) / static_cast<double>(tau.size() - 2);
+}
+
 // ---------------------------------------------------------------------------------------------
 
 PathErrors path_errors(std::span<const double> x, std::span<const double> y,
@@ -374,7 +386,7 @@ std::vector<double> position_error_norm(const Eigen::Ref<const Eigen::MatrixXd>&
 
 namespace {
 
-constexpr std::array<MetricInfo, 18> kRegistry{{
+constexpr std::array<MetricInfo, 19> kRegistry{{
     {"rmse", "[e]", "sqrt( (1/N) sum_k e_k^2 )",
      "Sample root-mean-square of the tracking error. rmse(e)."},
     {"rms_time_weighted", "[e]", "sqrt( int_{t0}^{tN} e^2 dt / (tN - t0) )",
@@ -413,6 +425,10 @@ constexpr std::array<MetricInfo, 18> kRegistry{{
     {"chattering", "[tau]/s (N m/s)", "sum_{k>=1} |tau_k - tau_{k-1}| / (tN - t0)",
      "Total variation of the control per second, on samples at the control period. "
      "chattering(t, tau)."},
+    {"reversal_fraction", "1",
+     "sum_{1<=k<=N-2} [d_{k-1} d_k < 0, |d_{k-1}|, |d_k| > db] / (N - 2), d_k = tau_{k+1} - tau_k",
+     "Share of control steps whose torque increment reverses sign (a period-2 limit cycle "
+     "scores 1), increments within the deadband db not counted. reversal_fraction(tau, db)."},
     {"lateral_rmse", "m", "rmse(e_x), e_x = -sin(th_r)(x - x_r) + cos(th_r)(y - y_r)",
      "RMSE of the lateral (cross-track) error, positive to the left of the reference heading; "
      "the seed's e_x (Table 2). path_error_rmse(...).lateral."},

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string_view>
+#include <utility>
 
 namespace tuner {
 
@@ -54,14 +56,27 @@ bool ObjectiveSpec::IsValid(std::string* why) const {
     if (!(terms[i].weight >= 0.0) || !std::isfinite(terms[i].weight))
       return fail(at + ".weight: must be a finite number >= 0, got " +
                   std::to_string(terms[i].weight));
+    if (!std::isnan(terms[i].floor) && !(terms[i].floor > 0.0 && std::isfinite(terms[i].floor)))
+      return fail(at + ".floor: must be a finite number > 0, got " +
+                  std::to_string(terms[i].floor));
+  }
+  {
+    const NormalisationFloors& f = floors;
+    const std::pair<const char*, double> fl[] = {{"length", f.length}, {"angle", f.angle},
+                                                 {"time", f.time},     {"torque", f.torque},
+                                                 {"percent", f.percent}, {"fraction", f.fraction}};
+    for (const auto& [n, v] : fl)
+      if (!(v > 0.0 && std::isfinite(v)))
+        return fail(std::string("floors.") + n + ": must be a finite number > 0, got " +
+                    std::to_string(v));
   }
   if (!(cvar_level > 0.0 && cvar_level < 1.0))
     return fail("cvar_level: must be in (0, 1), got " + std::to_string(cvar_level));
   if (!(failure_penalty > 0.0) || !std::isfinite(failure_penalty))
     return fail("failure_penalty: must be a finite number > 0, got " +
                 std::to_string(failure_penalty));
-  for (const auto* p : {&chattering, &saturation}) {
-    const char* n = p == &chattering ? "chattering" : "saturation";
+  for (const auto* p : {&chattering, &saturation, &reversal}) {
+    const char* n = p == &chattering ? "chattering" : p == &saturation ? "saturation" : "reversal";
     if (!(p->weight >= 0.0)) return fail(std::string(n) + ".weight: must be >= 0");
     if (p->weight > 0.0 && !(p->threshold > 0.0))
       return fail(std::string(n) + ".threshold: must be > 0");
@@ -73,22 +88,75 @@ double hinge_penalty(const HingePenalty& p, double v) {
   return p.weight > 0.0 ? p.weight * std::max(0.0, v / p.threshold - 1.0) : 0.0;
 }
 
+namespace {
+
+bool ends_with(const std::string& s, std::string_view suffix) {
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+bool starts_with(const std::string& s, std::string_view prefix) {
+  return s.compare(0, prefix.size(), prefix) == 0;
+}
+
+}  // namespace
+
+double term_floor(const ObjectiveSpec& o, std::size_t i, double T) {
+  const ObjectiveTerm& term = o.terms.at(i);
+  if (std::isfinite(term.floor)) return term.floor;
+  const std::string& m = term.metric;
+  const NormalisationFloors& f = o.floors;
+  if (m == "rise_time" || m == "settling_time" || m == "duration") return f.time;
+  if (m == "overshoot_percent") return f.percent;
+  if (m == "saturation_fraction" || m == "reversal_fraction") return f.fraction;
+  if (m == "peak_torque") return f.torque;
+  if (m == "chattering") return f.torque;  // N m/s: F per second
+  if (m == "effort") return f.torque * f.torque * T;
+  double e;  // the error family
+  if (starts_with(m, "joint_") || m == "wheel_rmse") {
+    e = f.angle;
+  } else if (starts_with(m, "ee_") || starts_with(m, "base_") || starts_with(m, "lateral_") ||
+             starts_with(m, "along_track_")) {
+    e = f.length;
+  } else {
+    metric_value(Metrics{}, m);  // throws for an unknown name
+    throw std::invalid_argument("term_floor: metric \"" + m + "\" has no floor family");
+  }
+  if (ends_with(m, "_iae")) return e * T;
+  if (ends_with(m, "_ise")) return e * e * T;
+  if (ends_with(m, "_itae")) return 0.5 * e * T * T;
+  return e;  // rmse, peak after transient, steady band: the error's unit
+}
+
+double objective_value(const ObjectiveSpec& o, const Metrics& metrics,
+                       std::span<const double> reference, double duration, bool lower_bound) {
+  double J = 0.0, wsum = 0.0;
+  for (size_t i = 0; i < o.terms.size(); ++i) {
+    wsum += o.terms[i].weight;
+    double m = metric_value(metrics, o.terms[i].metric);
+    // Lower bounds: a value without a bound (0, or NaN: a failure, bounded by P) is only >= 0.
+    if (lower_bound && !(m > 0.0)) m = 0.0;
+    if (!std::isfinite(m)) return std::numeric_limits<double>::quiet_NaN();
+    if (!reference.empty()) {
+      // Below its floor an error counts as the floor: no reward for precision the floor says
+      // is meaningless (max() keeps lower bounds valid: it is monotone).
+      const double f = term_floor(o, i, duration);
+      m = std::max(m, f) / std::max(std::abs(reference[i]), f);
+    }
+    J += o.terms[i].weight * m;
+  }
+  if (!reference.empty() && wsum > 0.0) J /= wsum;
+  return J + hinge_penalty(o.saturation, metrics.saturation_fraction) +
+         hinge_penalty(o.reversal, metrics.reversal_fraction) +
+         hinge_penalty(o.chattering, metrics.chattering);
+}
+
 double scenario_cost(const ObjectiveSpec& o, const RolloutResult& r,
                      std::span<const double> reference, double duration) {
   if (!r.completed()) {
     const double frac = duration > 0.0 ? std::clamp(r.stop_time / duration, 0.0, 1.0) : 0.0;
     return o.failure_penalty * (2.0 - frac);
   }
-  double J = 0.0;
-  for (size_t i = 0; i < o.terms.size(); ++i) {
-    double m = metric_value(r.metrics, o.terms[i].metric);
-    if (!std::isfinite(m)) return o.failure_penalty;  // undefined metric of a completed run
-    if (!reference.empty()) m /= std::max(std::abs(reference[i]), o.normalisation_floor);
-    J += o.terms[i].weight * m;
-  }
-  J += hinge_penalty(o.chattering, r.metrics.chattering) +
-       hinge_penalty(o.saturation, r.metrics.saturation_fraction);
-  return std::isfinite(J) ? J : o.failure_penalty;
+  const double J = objective_value(o, r.metrics, reference, duration, false);
+  return std::isfinite(J) ? J : o.failure_penalty;  // undefined metric of a completed run
 }
 
 double aggregate_costs(const ObjectiveSpec& o, std::span<const double> costs) {

@@ -21,16 +21,8 @@ bool starts_with(const std::string& s, std::string_view prefix) {
 }  // namespace
 
 double scenario_cost_lower_bound(const ObjectiveSpec& o, const Metrics& lower,
-                                 std::span<const double> reference) {
-  double J = 0.0;
-  for (std::size_t i = 0; i < o.terms.size(); ++i) {
-    double m = metric_value(lower, o.terms[i].metric);
-    if (!(m > 0.0)) continue;  // no bound (or NaN: a failure, bounded by P below)
-    if (!reference.empty()) m /= std::max(std::abs(reference[i]), o.normalisation_floor);
-    J += o.terms[i].weight * m;
-  }
-  J += hinge_penalty(o.chattering, lower.chattering) +
-       hinge_penalty(o.saturation, lower.saturation_fraction);
+                                 std::span<const double> reference, double duration) {
+  const double J = objective_value(o, lower, reference, duration, true);
   return std::isfinite(J) ? std::min(J, o.failure_penalty) : o.failure_penalty;
 }
 
@@ -47,10 +39,11 @@ MetricBoundAccumulator::MetricBoundAccumulator(const plant::Model& model, int to
       groups_.wheel |= m == "wheel_rmse";
       groups_.base |= starts_with(m, "base_");
       groups_.path |= m == "lateral_rmse" || m == "along_track_rmse";
-      groups_.torque |=
-          m == "effort" || m == "peak_torque" || m == "saturation_fraction" || m == "chattering";
+      groups_.torque |= m == "effort" || m == "peak_torque" || m == "saturation_fraction" ||
+                        m == "chattering" || m == "reversal_fraction";
     }
-    groups_.torque |= objective->chattering.weight > 0.0 || objective->saturation.weight > 0.0;
+    groups_.torque |= objective->chattering.weight > 0.0 || objective->saturation.weight > 0.0 ||
+                      objective->reversal.weight > 0.0;
   }
 }
 
@@ -128,9 +121,19 @@ const Metrics& MetricBoundAccumulator::update(const Trace& tr) {
       const auto tcmd = tr.row(tr.tau_cmd, c);
       sums_.effort += control_effort(t, ta);
       sums_.peak = std::max(sums_.peak, max_abs(tcmd.subspan(lo, n - lo)));
-      sums_.saturated[static_cast<std::size_t>(c)] +=
-          saturation_fraction(t, tcmd.subspan(c0, cn), model_.torque_limits()(c)) * span;
+      const double limit = model_.torque_limits()(c);
+      if (std::isfinite(limit))
+        sums_.saturated[static_cast<std::size_t>(c)] +=
+            saturation_fraction(t, tcmd.subspan(c0, cn), limit) * span;
       sums_.variation += chattering(t, ta) * span;
+      // Reversals at samples k whose increment d_k = tau_{k+1} - tau_k is new: k >= lo - 1.
+      const auto all = tr.row(tr.tau_applied, c);
+      const double db = reversal_deadband(limit);
+      for (std::size_t k = std::max<std::size_t>(lo, 2) - 1; k + 1 < n; ++k) {
+        const double d0 = all[k] - all[k - 1], d1 = all[k + 1] - all[k];
+        if (std::abs(d0) > db && std::abs(d1) > db && (d0 < 0.0) != (d1 < 0.0))
+          sums_.reversals[static_cast<std::size_t>(c)] += 1.0;
+      }
     }
   }
   done_ = N;
@@ -170,6 +173,11 @@ const Metrics& MetricBoundAccumulator::update(const Trace& tr) {
       m.saturation_fraction = std::max(
           m.saturation_fraction, sums_.saturated[static_cast<std::size_t>(c)] / total_duration_);
     m.chattering = sums_.variation / total_duration_;
+    if (total_samples_ >= 3)
+      for (int c = 0; c < nv; ++c)
+        m.reversal_fraction =
+            std::max(m.reversal_fraction, sums_.reversals[static_cast<std::size_t>(c)] /
+                                              static_cast<double>(total_samples_ - 2));
   }
   m.duration = t_all.back() - t0;
   return m;
@@ -260,7 +268,8 @@ class BoundedCostRun {
     const BoundedScenario& sc = scenarios_[u];
     double b;
     if (sc.run->running()) {
-      b = scenario_cost_lower_bound(objective_, acc_[u].update(sc.run->trace()), sc.reference);
+      b = scenario_cost_lower_bound(objective_, acc_[u].update(sc.run->trace()), sc.reference,
+                                      settings_.duration);
     } else {
       (*results_)[u] = sc.run->finish();
       b = scenario_cost(objective_, (*results_)[u], sc.reference, settings_.duration);

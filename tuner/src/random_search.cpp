@@ -27,6 +27,9 @@ RandomSearch::RandomSearch(Bounds bounds, RandomSearchOptions options)
     : Optimizer(std::move(bounds)), options_(options) {
   std::string why;
   if (!options_.IsValid(&why)) throw std::invalid_argument(why);
+  if (options_.initial_point.size() != 0 && options_.initial_point.size() != dimension())
+    throw std::invalid_argument("initial_point: expected " + std::to_string(dimension()) +
+                                " values, got " + std::to_string(options_.initial_point.size()));
 }
 
 void RandomSearch::ask(Eigen::MatrixXd* candidates) {
@@ -44,6 +47,8 @@ void RandomSearch::ask(Eigen::MatrixXd* candidates) {
           {options_.seed, options_.run_index, kTagRandom, static_cast<std::uint64_t>(first + i)}));
       for (int j = 0; j < d; ++j) u[j] = rng.uniform();
       pending_x_.col(i) = from_unit(bounds_, u);
+      if (first + i == 0 && options_.initial_point.size() == d)
+        pending_x_.col(i) = options_.initial_point.cwiseMax(bounds_.lower).cwiseMin(bounds_.upper);
     }
     pending_ = true;
   }

@@ -93,7 +93,8 @@ Metrics undefined_metrics() {
                    &m.effort,
                    &m.peak_torque,
                    &m.saturation_fraction,
-                   &m.chattering};
+                   &m.chattering,
+                   &m.reversal_fraction};
   for (double* p : all) *p = kNaN;
   m.duration = kNaN;
   return m;
@@ -143,6 +144,9 @@ bool SimulationSettings::IsValid(std::string* why) const {
     return fail(why, "transient_time", transient_time, "must be finite and >= 0");
   }
   if (!pos(steady_window)) return fail(why, "steady_window", steady_window, "must be > 0");
+  if (!(velocity_filter_hz >= 0) || !std::isfinite(velocity_filter_hz)) {
+    return fail(why, "velocity_filter_hz", velocity_filter_hz, "must be finite and >= 0");
+  }
   return true;
 }
 
@@ -288,6 +292,8 @@ struct RolloutRun::Impl {
   plant::State x;
   controllers::ControlInput in;
   plant::VecV tau, tau_sat, eta_prev, fric;
+  const double filter_gain;  // b of SimulationSettings::velocity_filter_hz (1: no filter)
+  plant::VecV eta_filtered;
   plant::VecQ q_prev;
   common::Rng rng;
   ScenarioForces forces;
@@ -360,6 +366,10 @@ RolloutRun::Impl::Impl(const plant::Model& model_, const controllers::Controller
       tau_sat(plant::VecV::Zero(nv)),
       eta_prev(plant::VecV::Zero(nv)),
       fric(plant::VecV::Zero(nv)),
+      filter_gain(settings.velocity_filter_hz > 0.0
+                      ? -std::expm1(-2.0 * M_PI * settings.velocity_filter_hz * T)
+                      : 1.0),
+      eta_filtered(plant::VecV::Zero(nv)),
       q_prev(plant::VecQ::Zero(nq)),
       rng(scenario.noise_seed),
       forces{plant::EnvironmentForces{&model, &data, &scenario.env}, &scenario.input_disturbance} {
@@ -388,6 +398,14 @@ void RolloutRun::Impl::sample() {
   in.q = x.q;
   in.eta = x.eta;
   if (scenario.noise.any()) plant::add_sensor_noise(model, scenario.noise, rng, in.q, in.eta);
+  if (filter_gain < 1.0) {  // the shared velocity estimator (SimulationSettings)
+    if (k == 0) {
+      eta_filtered = in.eta;
+    } else {
+      eta_filtered += filter_gain * (in.eta - eta_filtered);
+    }
+    in.eta = eta_filtered;
+  }
   // References.
   in.base = ref.base.sample(t);
   if (n_arm > 0 && !ref.arm_joints.empty()) {
@@ -629,7 +647,7 @@ RolloutResult RolloutRun::finish(bool with_metrics) {
     tr.along_track = std::move(pe.along_track);
     tr.lateral = std::move(pe.lateral);
   }
-  result.metrics = compute_metrics(tr, r.model, r.settings);
+  result.metrics = compute_metrics(tr, r.model, r.settings, r.ref.base.ramp_time());
   return result;
 }
 
@@ -674,8 +692,12 @@ std::array<RolloutResult, 2> rollout_pair_prepared(const RolloutSpec& a, const R
   return {ra.finish(), rb.finish()};
 }
 
+double steady_window_start(const SimulationSettings& settings, double reference_settled_at) {
+  return std::max(reference_settled_at, 0.0) + settings.transient_time;
+}
+
 Metrics compute_metrics(const Trace& tr, const plant::Model& model,
-                        const SimulationSettings& settings) {
+                        const SimulationSettings& settings, double reference_settled_at) {
   Metrics m;
   const int N = tr.samples;
   if (N < 2) {
@@ -689,7 +711,12 @@ Metrics compute_metrics(const Trace& tr, const plant::Model& model,
   m.duration = t_end - t.front();
   const bool mobile = !model.fixed_base();
   const int arm0 = model.arm_v_offset(), nv = tr.nv, n_arm = model.num_links();
-  const double t_tr = std::min(settings.transient_time, t_end);
+  const double t_settle = steady_window_start(settings, reference_settled_at);
+  const double t_tr = std::min(t_settle, t_end);
+  // Steady-state window: from t_settle when that leaves at least steady_window, else the final
+  // steady_window.
+  const double band_window =
+      t_end - t_settle >= settings.steady_window ? t_end - t_settle : settings.steady_window;
   // Joint (arm) errors.
   if (n_arm > 0) {
     double sq = 0.0;
@@ -705,7 +732,7 @@ Metrics compute_metrics(const Trace& tr, const plant::Model& model,
       m.joint_peak_after_transient =
           std::max(m.joint_peak_after_transient, peak_error_after(t, e, t_tr));
       m.joint_steady_band =
-          std::max(m.joint_steady_band, steady_state_band(t, e, settings.steady_window).band);
+          std::max(m.joint_steady_band, steady_state_band(t, e, band_window).band);
     }
     m.joint_rmse = std::sqrt(sq / n_arm);
     const std::span<const double> ee(tr.ee_error.data(), n);
@@ -714,7 +741,7 @@ Metrics compute_metrics(const Trace& tr, const plant::Model& model,
     m.ee_ise = ise(t, ee);
     m.ee_itae = itae(t, ee);
     m.ee_peak_after_transient = peak_error_after(t, ee, t_tr);
-    m.ee_steady_band = steady_state_band(t, ee, settings.steady_window).band;
+    m.ee_steady_band = steady_state_band(t, ee, band_window).band;
   } else {
     m.joint_rmse = m.joint_iae = m.joint_ise = m.joint_itae = m.joint_peak_after_transient =
         m.joint_steady_band = m.ee_rmse = m.ee_iae = m.ee_ise = m.ee_itae =
@@ -732,7 +759,7 @@ Metrics compute_metrics(const Trace& tr, const plant::Model& model,
     if (tr.lateral.size() == n) {
       m.lateral_rmse = rmse(tr.lateral);
       m.along_track_rmse = rmse(tr.along_track);
-      m.lateral_steady_band = steady_state_band(t, tr.lateral, settings.steady_window).band;
+      m.lateral_steady_band = steady_state_band(t, tr.lateral, band_window).band;
     }
     so.y_initial = 0.0;
     so.y_final = tr.base_speed_ref[n - 1];
@@ -751,14 +778,18 @@ Metrics compute_metrics(const Trace& tr, const plant::Model& model,
     m.overshoot_percent = sr.step_defined ? sr.overshoot_percent : kNaN;
     m.settling_time = sr.settled ? sr.settling_time : kNaN;
   }
-  m.effort = m.peak_torque = m.saturation_fraction = m.chattering = 0.0;
+  m.effort = m.peak_torque = m.saturation_fraction = m.chattering = m.reversal_fraction = 0.0;
   for (int c = 0; c < nv; ++c) {
     const auto ta = tr.row(tr.tau_applied, c), tc = tr.row(tr.tau_cmd, c);
+    const double limit = model.torque_limits()(c);
     m.effort += control_effort(t, ta);
     m.peak_torque = std::max(m.peak_torque, max_abs(tc));
-    m.saturation_fraction =
-        std::max(m.saturation_fraction, saturation_fraction(t, tc, model.torque_limits()(c)));
+    // A channel without a limit (+inf) never saturates.
+    if (std::isfinite(limit))
+      m.saturation_fraction = std::max(m.saturation_fraction, saturation_fraction(t, tc, limit));
     m.chattering += chattering(t, ta);
+    m.reversal_fraction =
+        std::max(m.reversal_fraction, reversal_fraction(ta, reversal_deadband(limit)));
   }
   return m;
 }
@@ -791,6 +822,7 @@ std::vector<std::pair<std::string, double>> Metrics::to_map() const {
           {"peak_torque", peak_torque},
           {"saturation_fraction", saturation_fraction},
           {"chattering", chattering},
+          {"reversal_fraction", reversal_fraction},
           {"duration", duration}};
 }
 

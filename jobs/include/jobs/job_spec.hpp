@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -82,11 +83,23 @@ struct ScenarioSpec {
 struct ObjectiveTerm {
   std::string metric;  ///< a name of tuner::metric_registry()
   double weight = 1.0;
+  /// Normalisation floor in the metric's unit; NaN: the family default (tuner::term_floor()).
+  double floor = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct Penalty {
   double threshold = 0.0;
   double weight = 0.0;  ///< 0 = off
+};
+
+/// Family floors of the normalisation (tuner::NormalisationFloors), physical units.
+struct Floors {
+  double length = 1e-4;    ///< m
+  double angle = 1e-4;     ///< rad
+  double time = 1e-3;      ///< s
+  double torque = 1e-2;    ///< N m
+  double percent = 0.1;    ///< %
+  double fraction = 1e-3;  ///< -
 };
 
 struct ObjectiveSpec {
@@ -97,8 +110,10 @@ struct ObjectiveSpec {
   ControllerSpec reference_controller;  ///< default "pid"; every parameter fixed (tuned false)
   Aggregation aggregation = Aggregation::kMean;
   double cvar_level = 0.8;
-  Penalty chattering{};
-  Penalty saturation{};
+  Penalty chattering{};             ///< off by default
+  Penalty saturation{0.02, 1.0};     ///< on by default: 2 % of the time at a limit
+  Penalty reversal{0.1, 1.0};        ///< on by default: 10 % of the steps reverse the torque
+  Floors floors{};
   double failure_penalty = 100.0;
 };
 
@@ -130,6 +145,7 @@ struct SimulationSpec {
   double control_period = 1e-3;  ///< s, integer multiple of dt
   double duration = 2.0;         ///< s
   plant::Integrator integrator = plant::Integrator::kRk4;
+  double velocity_filter_hz = 0.0;  ///< Hz, shared velocity filter (0 = off)
   EarlyStop early_stop{};
   /// Plant steps per control update (control_period / dt, rounded).
   int substeps() const;

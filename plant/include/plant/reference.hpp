@@ -38,12 +38,34 @@ struct BaseReference {
   double radius = 1.0;          ///< m: circle radius; figure-eight half-width A
   double length = std::numeric_limits<double>::infinity();  ///< m: straight line stops after it
   bool counter_clockwise = true;
+  /// How the reference leaves rest at t = 0 (kStep: the whole path at full speed from t = 0,
+  /// so the base speed makes a step; kRamp: the path is time-warped so that the speed scale
+  /// rises smoothly from 0 to 1, seed-independent choice documented in docs/jobs.md).
+  enum class Start { kRamp, kStep };
+  Start start_profile = Start::kRamp;
+  /// m/s^2 and m/s^3: bounds on the ramp's tangential acceleration and jerk (Start::kRamp).
+  /// The ramp lasts ramp_time() = max(1.5 v / a_max, sqrt(6 v / j_max)), v = speed.
+  double max_acceleration = 1.0;
+  double max_jerk = 5.0;
+
+  /// s: time at which the ramp ends and the reference moves at its cruise speed (0 for kStep,
+  /// kHold or speed 0).
+  double ramp_time() const;
 
   /// The seed's 15 m straight run along world x (tile -> carpet -> sand, 5 m each).
   static BaseReference seed_run(double speed = 1.0);
+  /// Sample at time t (s). With Start::kRamp the path point is P(tau(t)), where P is the
+  /// full-speed path and the warp tau(t) = T (u^3 - u^4 / 2), u = t / T, for t < T = ramp_time()
+  /// (tau(t) = t - T / 2 after it): tau' = 3u^2 - 2u^3 rises from 0 to 1 with zero slope at
+  /// both ends, so the speed is continuous, the acceleration is continuous and bounded by
+  /// max_acceleration, and the jerk is bounded by max_jerk. v, a, j follow by the chain rule.
   BaseReferenceSample sample(double t) const;
+  /// Names the field and the rule on failure ("max_acceleration: must be > 0 ...").
+  bool IsValid(std::string* why) const;
 };
 std::string to_string(BaseReference::Kind kind);
+std::string to_string(BaseReference::Start start);  ///< "ramp" | "step"
+BaseReference::Start base_start_from_string(const std::string& name);
 BaseReference::Kind base_reference_kind_from_string(const std::string& name);
 
 /// End-effector task in frame {0} (the arm plane x-y for the seed's planar arm).

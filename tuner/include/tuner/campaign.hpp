@@ -19,9 +19,11 @@
 #include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "tuner/diagnostics.hpp"
 #include "tuner/evaluator.hpp"
 #include "tuner/optimizer.hpp"
 
@@ -77,6 +79,9 @@ struct RunResult {
   double validation_cost = 0.0;  ///< on the held-out scenarios (NaN when there are none)
   std::vector<ScenarioScore> tuning, validation;
   std::vector<RbfFitSummary> rbf_fit;  ///< per channel, when the RBF fit ran
+  /// Deployability diagnostics of the final gains (tuner/diagnostics.hpp); empty when
+  /// interrupted.
+  std::optional<Diagnostics> diagnostics;
   EvaluationStats stats;
   nlohmann::json to_json() const;
 };

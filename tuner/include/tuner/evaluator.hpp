@@ -169,9 +169,11 @@ class Evaluator {
 
   /// Scores one parameter set on the given scenarios (tuning or validation) with the draws of
   /// (run, batch); returns per-scenario details and the aggregate in *aggregate.
+  /// traces (optional): filled with each scenario's full trace (one per scenario, in order).
   std::vector<ScenarioScore> score(const controllers::Params& params,
                                    const std::vector<Scenario>& scenarios, std::uint64_t run,
-                                   std::uint64_t batch, double* aggregate);
+                                   std::uint64_t batch, double* aggregate,
+                                   std::vector<Trace>* traces = nullptr);
 
   /// Fits the RBF output weights of `params` by least squares from a rollout on the first
   /// tuning scenario (inputs: the network inputs; targets: the torque residual of the nominal
@@ -184,8 +186,12 @@ class Evaluator {
   /// are the same whether or not the run was interrupted and resumed (stats() accumulates over
   /// the Evaluator's life, so differences of it are not).
   const EvaluationStats& last_batch_stats() const { return batch_stats_; }
-  /// Reference controller values r_i,s (terms x scenarios), empty when not normalising.
+  /// Reference controller values r_i,s (per scenario: one per term; the tuning scenarios, then
+  /// the validation ones), empty when not normalising.
   const std::vector<std::vector<double>>& reference_values() const { return reference_values_; }
+  /// The reference controller's scenario costs under this objective (tuning scenarios, then
+  /// validation ones; its rollouts use the normalisation's draws), empty when not normalising.
+  const std::vector<double>& reference_costs() const { return reference_costs_; }
 
  private:
   struct Impl;
@@ -197,6 +203,7 @@ class Evaluator {
   controllers::Params base_;
   int threads_requested_ = 0, threads_used_ = 1;
   std::vector<std::vector<double>> reference_values_;
+  std::vector<double> reference_costs_;
   EvaluationStats stats_{}, batch_stats_{};
   std::shared_ptr<PairExecutor> executor_;
   std::unique_ptr<Impl> impl_;

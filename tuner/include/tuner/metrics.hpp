@@ -142,6 +142,15 @@ double saturation_fraction(std::span<const double> t, std::span<const double> ta
 /// resampling of the same signal does not change it, but added interpolation noise would.
 double chattering(std::span<const double> t, std::span<const double> tau);
 
+/// Reversal fraction: the share of interior samples k (1 <= k <= N-2) at which the increment
+/// d_k = tau_{k+1} - tau_k reverses the sign of d_{k-1}, counting only increments larger than
+/// `deadband` (same unit as tau, >= 0) in magnitude:
+///   sum_k [d_{k-1} d_k < 0 and |d_{k-1}| > deadband and |d_k| > deadband] / (N - 2).
+/// A period-2 limit cycle (+a, -a, +a, ...) scores 1, a smooth or monotone signal 0; white noise
+/// above the deadband about 2/3. Dimensionless, in [0, 1]; 0 for N < 3. The deadband keeps
+/// round-off-level wiggles of a settled command from counting.
+double reversal_fraction(std::span<const double> tau, double deadband);
+
 // ---------------------------------------------------------------------------------------------
 // Planar path errors of a mobile base against a reference pose, sample-wise.
 //

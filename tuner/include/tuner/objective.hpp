@@ -1,22 +1,36 @@
 // Objective of a tuning run: from the metrics of one rollout per scenario to one cost.
 //
-//   scenario cost  J_s = sum_i w_i m_i,s / r_i,s                       (completed rollout)
+//   scenario cost  J_s = sum_i w_i max(m_i,s, f_i) / d_i,s / sum_i w_i      (completed rollout)
+//                      + w_sat max(0, saturation_fraction / thr_sat - 1)
+//                      + w_rev max(0, reversal_fraction / thr_rev - 1)
 //                      + w_chat max(0, chattering / thr_chat - 1)
-//                      + w_sat  max(0, saturation_fraction / thr_sat - 1)
 //                  J_s = P (2 - t_stop / T)                             (stopped early at t_stop)
 //   aggregate      mean_s J_s | max_s J_s | CVaR_level (mean of the worst (1 - level) share)
 //
 // m_i,s: metric i of the candidate on scenario s (names of tuner::Metrics::to_map(), e.g.
-// "joint_rmse", "lateral_rmse"); r_i,s: the same metric of a reference controller on the same
-// scenario when normalisation is on (so that weights mean "relative to the reference"), else 1.
+// "joint_rmse", "lateral_rmse"). With normalisation (the default) d_i,s = max(|r_i,s|, f_i):
+// r_i,s is the same metric of a reference controller on the same scenario and f_i the term's
+// floor in the metric's own unit (term_floor(): 1e-4 m for positions, 1e-4 rad for angles, ...),
+// and the weighted sum is divided by sum_i w_i, so that a cost of 1 on a scenario means "as
+// good as the reference there" whatever the weights. A value below its floor counts as the
+// floor: the objective does not reward precision below what the floor calls meaningful (errors
+// of 1e-9 rad that only a perfect model and perfect sensors give), so among candidates that
+// track to within the floors the other terms and the penalties decide. A term whose reference
+// value is below its floor is "not excited" there: it is measured against the floor, not
+// against a round-off-level reference. Without normalisation there are no floors, d = 1 and
+// there is no division by sum_i w_i (raw weighted sum).
+// The hinge penalties are 0 while the figure is below its threshold; by default the saturation
+// (2 % of the time) and reversal (10 % of the steps, a period-2 limit cycle scores 1) hinges
+// are on with weight 1, so a controller that chatters at the control rate or rides its limits
+// costs more than a smooth one of equal tracking.
 // A rollout stopped early costs between P and 2P (earlier failure costs more), so failed
 // candidates are still ranked among themselves and behind every completed one whose cost is
-// below P (choose the failure penalty P well above the costs of reasonable gains: with
-// normalisation a cost of 1 per term means "as good as the reference").
+// below P (choose the failure penalty P well above the costs of reasonable gains).
 //
 // Thread safety: pure functions of their arguments.
 #pragma once
 
+#include <cstddef>
 #include <limits>
 #include <span>
 #include <string>
@@ -29,6 +43,20 @@ namespace tuner {
 struct ObjectiveTerm {
   std::string metric;   ///< a name of Metrics::to_map()
   double weight = 1.0;  ///< >= 0
+  /// Normalisation floor in the metric's unit (> 0), or NaN: the family default of
+  /// ObjectiveSpec::floors (term_floor()).
+  double floor = std::numeric_limits<double>::quiet_NaN();
+};
+
+/// Family floors of the normalisation (term_floor()), each in its physical unit. A reference
+/// value below its floor means the scenario does not excite that metric.
+struct NormalisationFloors {
+  double length = 1e-4;    ///< m: base, path and end-effector errors
+  double angle = 1e-4;     ///< rad: joint and wheel errors
+  double time = 1e-3;      ///< s: rise and settling times
+  double torque = 1e-2;    ///< N m: peak torque (N m/s for chattering, N^2 m^2 s / s for effort)
+  double percent = 0.1;    ///< %: overshoot
+  double fraction = 1e-3;  ///< -: saturation and reversal fractions
 };
 
 enum class Aggregation { kMean, kWorst, kCvar };
@@ -46,11 +74,11 @@ struct ObjectiveSpec {
   bool normalise = true;  ///< divide each term by the reference controller's value
   Aggregation aggregation = Aggregation::kMean;
   double cvar_level = 0.8;         ///< in (0, 1): CVaR averages the worst (1 - level) of scenarios
-  HingePenalty chattering{};       ///< on Metrics::chattering (N m/s)
-  HingePenalty saturation{};       ///< on Metrics::saturation_fraction (-)
-  double failure_penalty = 100.0;  ///< P > 0
-  /// Smallest reference value used as a divisor (avoids dividing by ~0 for a perfect reference).
-  double normalisation_floor = 1e-9;
+  HingePenalty chattering{};                 ///< on Metrics::chattering (N m/s); off
+  HingePenalty saturation{0.02, 1.0};        ///< on Metrics::saturation_fraction (-)
+  HingePenalty reversal{0.1, 1.0};           ///< on Metrics::reversal_fraction (-)
+  double failure_penalty = 100.0;            ///< P > 0
+  NormalisationFloors floors{};
 
   /// Names the field, its value and the rule on failure (e.g. "terms[1].metric: unknown ...").
   bool IsValid(std::string* why) const;
@@ -58,6 +86,20 @@ struct ObjectiveSpec {
 
 /// weight * max(0, value / threshold - 1), or 0 when the penalty is inactive (weight 0).
 double hinge_penalty(const HingePenalty& penalty, double value);
+
+/// Floor f_i of term i, in the unit of its metric: the term's own floor when set, else the
+/// family floor F of ObjectiveSpec::floors scaled to the metric's unit for a run of `duration`
+/// T seconds, as the value of a constant error F over the whole run: F for RMSE, peak and band
+/// metrics; F T for IAE; F^2 T for ISE; F T^2 / 2 for ITAE; F^2 T for effort; F (per second)
+/// for chattering. Throws std::invalid_argument for an unknown metric.
+double term_floor(const ObjectiveSpec& objective, std::size_t term, double duration);
+
+/// Normalised weighted sum of the terms plus the hinge penalties (formula in the file comment)
+/// for metric values `m`; `reference` as for scenario_cost(). lower_bound = false: the exact
+/// value, NaN if a term is not finite. lower_bound = true: terms whose value is not > 0 (or
+/// NaN) are left out, as pruning's lower bounds do (tuner/pruning.hpp).
+double objective_value(const ObjectiveSpec& objective, const Metrics& m,
+                       std::span<const double> reference, double duration, bool lower_bound);
 
 /// Value of a metric by name; throws std::invalid_argument listing the names if unknown.
 double metric_value(const Metrics& metrics, const std::string& name);

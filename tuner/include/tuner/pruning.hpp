@@ -11,8 +11,9 @@
 // Why the bounds hold: every scenario-cost term is a non-negative weight times a metric that
 // can only grow as samples are added (sums of squares over the fixed final sample count,
 // integrals of non-negative integrands, maxima, total variation and saturated time over the
-// fixed final duration), or is not bounded at all (step-response figures, post-transient
-// peaks, steady-state bands: bound 0). A rollout may still fail later, which costs at least
+// fixed final duration, reversals counted so far over the fixed final sample count), or is
+// not bounded at all (step-response figures, post-transient peaks, steady-state bands:
+// bound 0). A rollout may still fail later, which costs at least
 // the failure penalty P, so a scenario's bound is min(P, sum_i w_i lb_i / r_i + hinges(lb)).
 // Worst-case and CVaR aggregates are >= the mean, so the mean of the scenario bounds bounds
 // all three aggregations. The result is a pure function of the candidate's own rollouts:
@@ -41,8 +42,9 @@ Metrics metric_lower_bounds(const Trace& prefix, int total_samples, double total
                             const plant::Model& model);
 
 /// Lower bound of scenario_cost() for any continuation (see the file comment).
+/// `duration`: the scenario's simulated duration T (for the terms' floors, term_floor()).
 double scenario_cost_lower_bound(const ObjectiveSpec& objective, const Metrics& lower,
-                                 std::span<const double> reference);
+                                 std::span<const double> reference, double duration);
 
 /// metric_lower_bounds() of a growing trace, incrementally: fed the same trace of one rollout
 /// again and again as it grows, update() folds in only the samples added since the previous
@@ -51,7 +53,7 @@ double scenario_cost_lower_bound(const ObjectiveSpec& objective, const Metrics& 
 /// field it computes equals metric_lower_bounds(prefix, ...) up to rounding (the sums are
 /// accumulated chunk by chunk); fields of groups it skips are 0 ("no bound").
 /// Groups: joint_* (rmse, iae, ise, itae), ee_*, wheel_rmse, base_*, lateral/along-track RMSE,
-/// torque figures (effort, peak_torque, saturation_fraction, chattering).
+/// torque figures (effort, peak_torque, saturation_fraction, chattering, reversal_fraction).
 /// Not thread safe: one accumulator per rollout. Holds references to `model` and `objective`.
 class MetricBoundAccumulator {
  public:
@@ -78,6 +80,7 @@ class MetricBoundAccumulator {
     double lateral_sq = 0, along_sq = 0;
     double effort = 0, peak = 0, variation = 0;
     std::array<double, plant::kMaxV> saturated{};  // saturated time per channel, s
+    std::array<double, plant::kMaxV> reversals{};  // reversal count per channel
   };
   int done_ = 0;  // samples folded in
   Sums sums_;

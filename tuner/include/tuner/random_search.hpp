@@ -3,6 +3,8 @@
 // Candidate k (0-based, counted over the whole run) is u_k ~ U[0,1)^d from the stream
 // (seed, run_index, k) and mapped to the real box with from_unit (so log-scaled dimensions are
 // sampled log-uniformly). The sequence of candidates therefore does not depend on batch_size.
+// With an initial point (the controller's defaults, as every optimizer of a job gets), candidate
+// 0 is that point instead, so the search never ends worse than the defaults it started from.
 // One iteration = one batch of batch_size candidates (the last one truncated to the budget).
 #pragma once
 
@@ -20,6 +22,8 @@ struct RandomSearchOptions {
   double target_cost = -std::numeric_limits<double>::infinity();  ///< -inf disables
   std::uint64_t seed = 0;
   std::uint64_t run_index = 0;
+  /// Evaluated first, as candidate 0 (empty: none). Must lie in the bounds' dimension.
+  Eigen::VectorXd initial_point;
 
   bool IsValid(std::string* why) const;
 };

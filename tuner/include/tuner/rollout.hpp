@@ -4,7 +4,8 @@
 // Loop (control period T, plant step dt, T = m dt with integer m >= 1):
 //   for k = 0 .. K (t_k = k T, K = floor(duration / T)):
 //     measure: q, eta of the true state + Gaussian sensor noise (common::Rng seeded with the
-//       scenario's noise_seed: deterministic, and the same sequence for every candidate);
+//       scenario's noise_seed: deterministic, and the same sequence for every candidate), the
+//       velocities low-pass filtered when settings.velocity_filter_hz > 0;
 //     references: base sample and arm joint reference at t_k;
 //     tau_k = controller.compute(...)  (held constant over [t_k, t_k+1): zero-order hold);
 //     record sample k; check the early-stop bounds (state, NaN, saturation time);
@@ -15,8 +16,10 @@
 // (scenario_plant()); the controller only knows its own nominal model.
 //
 // Initial state: base at the reference start point with the reference heading, wheels at 0,
-// arm at the joint reference at t = 0, every velocity zero (so the base speed makes a step
-// from 0 to the reference speed: the step-response metrics below describe it).
+// arm at the joint reference at t = 0, every velocity zero. With the default ramp reference
+// (plant::BaseReference::Start::kRamp) the reference leaves rest with bounded acceleration and
+// jerk; with Start::kStep the base speed makes a step from 0 to the reference speed and the
+// step-response metrics describe it.
 //
 // Default reference (default_reference()): the base follows a straight line along world x at
 // 0.5 m/s and the arm holds the end effector at (0.45, 0.20) m in its frame {0} (0.45 m ahead
@@ -34,6 +37,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <span>
 #include <string>
@@ -71,14 +75,19 @@ struct SimulationSettings {
   double control_period = 1e-3;  ///< s, integer multiple of dt
   double duration = 2.0;         ///< s
   plant::Integrator integrator = plant::Integrator::kRk4;
+  /// Hz, cut-off of the first-order low-pass filter on the measured velocities that every
+  /// controller receives (a velocity estimator shared by all controllers, after the sensor
+  /// noise): eta_f,k = eta_f,k-1 + b (eta_meas,k - eta_f,k-1), b = 1 - exp(-2 pi f T), eta_f,0 =
+  /// eta_meas,0, T the control period. 0: off (the controller sees the noisy measurement).
+  double velocity_filter_hz = 0.0;
   // Early-stop bounds.
   double max_base_error = 2.0;       ///< m, |p - p_ref| of the base
   double max_joint_error = 1.5;      ///< rad, |q_ref - q| of any arm joint
   double max_velocity = 200.0;       ///< rad/s, |eta_i|
   double max_saturation_time = 0.5;  ///< s, continuous time with any channel at its limit
-  // Metric windows.
-  double transient_time = 0.5;  ///< s, peak error is taken after it
-  double steady_window = 0.5;   ///< s, final window of the steady-state band
+  // Metric windows (steady_window_start()).
+  double transient_time = 0.5;  ///< s after the reference settles: the controller's transient
+  double steady_window = 0.5;   ///< s, shortest steady-state window (fallback: final window)
 
   bool IsValid(std::string* why) const;
 };
@@ -178,15 +187,36 @@ struct Metrics {
   double peak_torque = 0;          ///< max |tau_cmd|, N m
   double saturation_fraction = 0;  ///< max over channels
   double chattering = 0;           ///< sum over channels of total variation / duration, N m/s
+  /// Max over channels of tuner::reversal_fraction of tau_applied with the deadband
+  /// kReversalDeadband times the channel's torque limit (1e-6 N m without a limit); -.
+  double reversal_fraction = 0;
   double duration = 0;             ///< s simulated
 
   /// (name, value) pairs in a fixed order.
   std::vector<std::pair<std::string, double>> to_map() const;
 };
 
+/// Deadband of Metrics::reversal_fraction as a fraction of the channel's torque limit: a
+/// torque increment below 1 % of the actuator limit does not count as a direction (the jitter
+/// that sensor noise puts on any loop stays below it; a limit cycle at the control rate does not).
+inline constexpr double kReversalDeadband = 1e-2;
+/// kReversalDeadband * limit for a finite limit (N m), else 1e-6 N m.
+inline double reversal_deadband(double limit) {
+  return limit < std::numeric_limits<double>::infinity() ? kReversalDeadband * limit : 1e-6;
+}
+
+/// Start of the steady-state window, s: the reference has reached its cruise motion at
+/// `reference_settled_at` (BaseReference::ramp_time(), 0 for a step or a fixed base) and the
+/// controller is given settings.transient_time more. The band metrics (*_steady_band) use the
+/// samples in [t_settle, t_end] when that span is at least settings.steady_window long, else
+/// the final settings.steady_window (a run too short to settle); the peak-after-transient
+/// metrics use t >= min(t_settle, t_end).
+double steady_window_start(const SimulationSettings& settings, double reference_settled_at);
+
 /// Metrics of a recorded trace (>= 2 samples; otherwise every figure is NaN).
+/// `reference_settled_at`: see steady_window_start().
 Metrics compute_metrics(const Trace& trace, const plant::Model& model,
-                        const SimulationSettings& settings);
+                        const SimulationSettings& settings, double reference_settled_at = 0.0);
 
 struct RolloutResult {
   StopReason reason = StopReason::kCompleted;

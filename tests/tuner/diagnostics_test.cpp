@@ -1,0 +1,131 @@
+// Deployability diagnostics (tuner/diagnostics.hpp): bound proximity in linear and log space,
+// the flags' thresholds, per-channel actuator figures of a synthetic trace, and the diagnostics
+// of a real tuning run.
+#include "tuner/diagnostics.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "short_problem.hpp"
+#include "tuner/campaign.hpp"
+#include "tuner/evaluator.hpp"
+
+namespace tuner {
+namespace {
+
+bool has_flag(const Diagnostics& d, const std::string& code) {
+  return std::any_of(d.flags.begin(), d.flags.end(),
+                     [&](const DiagnosticFlag& f) { return f.code == code; });
+}
+
+TEST(Diagnostics, BoundProximityIsMeasuredInLogSpaceForLogScaledParameters) {
+  const Bounds b{Eigen::Vector2d(0.5, 1e-2), Eigen::Vector2d(1.0, 1e2), {false, true}};
+  const DiagnosticThresholds th;  // 1 % of the range
+  // Linear: 0.996 is 99.2 % of [0.5, 1] -> near; 0.99 is 98 % -> not.
+  // Log: 97 of [1e-2, 1e2] sits at (log10 97 + 2) / 4 = 99.7 % -> near; 90 at 98.9 % and 50
+  // at 92.5 % -> not (linearly, 90 would be at 90 %: near in neither).
+  auto pos = parameter_positions(b, {"alpha", "k"}, Eigen::Vector2d(0.996, 97.0), th);
+  EXPECT_TRUE(pos[0].near_bound);
+  EXPECT_TRUE(pos[1].near_bound);
+  EXPECT_NEAR(pos[1].position, (std::log10(97.0) + 2.0) / 4.0, 1e-12);
+  EXPECT_FALSE(parameter_positions(b, {"alpha", "k"}, Eigen::Vector2d(0.7, 90.0), th)[1].near_bound);
+  pos = parameter_positions(b, {"alpha", "k"}, Eigen::Vector2d(0.99, 50.0), th);
+  EXPECT_FALSE(pos[0].near_bound);
+  EXPECT_FALSE(pos[1].near_bound);
+  // 0.4 % above the lower bound; log: 1 % of 4 decades is a factor 1.096 above 1e-2.
+  pos = parameter_positions(b, {"alpha", "k"}, Eigen::Vector2d(0.502, 1.05e-2), th);
+  EXPECT_TRUE(pos[0].near_bound);
+  EXPECT_TRUE(pos[1].near_bound);
+  EXPECT_FALSE(parameter_positions(b, {"alpha", "k"}, Eigen::Vector2d(0.7, 1.1e-2), th)[1].near_bound);
+}
+
+TEST(Diagnostics, FlagsFollowTheirThresholdsAndPassOnlyWithoutWarnings) {
+  Diagnostics d;
+  d.tuning_cost = 0.4;
+  d.validation_cost = 0.59;
+  d.heldout_ratio = d.validation_cost / d.tuning_cost;  // 1.475 <= 1.5
+  d.default_tuning_cost = 0.8;
+  d.default_validation_cost = 0.9;
+  d.reference_tuning_cost = d.reference_validation_cost = 1.0;
+  ScenarioDiagnostics s;
+  s.scenario = "nominal";
+  s.channels.push_back({"q1_dot", 0.05, 0.9, 10.0, 0.2});  // at both limits, not above
+  d.scenarios.push_back(s);
+  add_flags(&d);
+  EXPECT_TRUE(d.flags.empty());
+  EXPECT_TRUE(d.pass());
+
+  Diagnostics bad = d;
+  bad.flags.clear();
+  bad.tuning_cost = 0.85;     // worse than the defaults (0.8)
+  bad.validation_cost = 2.0;  // worse than the reference (1) and the defaults (0.9)
+  bad.heldout_ratio = bad.validation_cost / bad.tuning_cost;
+  bad.scenarios[0].channels[0].saturation_fraction = 0.06;
+  bad.scenarios[0].channels[0].reversal_fraction = 0.95;
+  bad.scenarios[0].not_excited.push_back({"lateral_rmse", 1e-18, 1e-4});
+  add_flags(&bad);
+  for (const char* code : {"heldout_ratio", "worse_than_defaults", "worse_than_reference",
+                           "saturation", "reversal", "not_excited"})
+    EXPECT_TRUE(has_flag(bad, code)) << code;
+  EXPECT_FALSE(bad.pass());
+  for (const auto& f : bad.flags) EXPECT_FALSE(f.advice.empty()) << f.code;
+  const nlohmann::json j = bad.to_json();
+  EXPECT_FALSE(j["pass"].get<bool>());
+  EXPECT_EQ(j["flags"].size(), bad.flags.size());
+}
+
+TEST(Diagnostics, ChannelFiguresOfASyntheticTrace) {
+  const plant::Model model(plant::default_description());
+  Trace tr;
+  tr.nv = model.nv();
+  tr.samples = 101;
+  tr.t.resize(101);
+  tr.tau_cmd.setZero(tr.nv, 101);
+  tr.tau_applied.setZero(tr.nv, 101);
+  for (int k = 0; k <= 100; ++k) {
+    tr.t[static_cast<size_t>(k)] = 0.01 * k;
+    // Wheel R: a period-2 cycle between the limits, commanded at twice the limit.
+    tr.tau_cmd(0, k) = k % 2 == 0 ? 20.0 : -20.0;
+    tr.tau_applied(0, k) = k % 2 == 0 ? 10.0 : -10.0;
+    // Joint 1: a smooth ramp from 0 to 2 N m.
+    tr.tau_cmd(2, k) = tr.tau_applied(2, k) = 0.02 * k;
+  }
+  const auto ch = channel_diagnostics(tr, model);
+  ASSERT_EQ(ch.size(), static_cast<size_t>(model.nv()));
+  EXPECT_DOUBLE_EQ(ch[0].saturation_fraction, 1.0);
+  EXPECT_DOUBLE_EQ(ch[0].peak_ratio, 2.0);
+  EXPECT_DOUBLE_EQ(ch[0].reversal_fraction, 1.0);
+  EXPECT_NEAR(ch[0].total_variation_per_s, 100 * 20.0 / 1.0, 1e-9);
+  EXPECT_DOUBLE_EQ(ch[2].reversal_fraction, 0.0);
+  EXPECT_DOUBLE_EQ(ch[2].saturation_fraction, 0.0);
+  EXPECT_NEAR(ch[2].peak_ratio, 2.0 / model.torque_limits()(2), 1e-12);
+  EXPECT_NEAR(ch[2].total_variation_per_s, 2.0, 1e-12);
+}
+
+TEST(Diagnostics, EveryRunCarriesThemAndTheDefaultsAreScoredWithTheFinalDraws) {
+  TuningProblem p = short_problem();
+  p.validation = p.scenarios;  // held out = tuning: the ratio is exactly 1
+  Evaluator ev(p, 2);
+  OptimizerSpec s;
+  s.type = "random";
+  s.options = {{"batch", 4}};
+  const RunResult r = run_tuning(ev, s, 1, 1, 8);
+  ASSERT_TRUE(r.diagnostics.has_value());
+  const Diagnostics& d = *r.diagnostics;
+  EXPECT_EQ(d.heldout_ratio, 1.0);
+  EXPECT_EQ(d.tuning_cost, r.tuning_cost);
+  // The defaults were the random search's first candidate, so the tuned gains cannot be worse.
+  EXPECT_LE(d.tuning_cost, d.default_tuning_cost);
+  double agg = 0.0;
+  ev.score(ev.params_for(ev.initial_point()), p.scenarios, 1, kFinalScoreBatch, &agg);
+  EXPECT_EQ(d.default_tuning_cost, agg);
+  ASSERT_EQ(d.scenarios.size(), 2 * p.scenarios.size());
+  for (const auto& sc : d.scenarios)
+    EXPECT_EQ(sc.channels.size(), static_cast<size_t>(ev.controller().num_channels()));
+  EXPECT_EQ(r.to_json()["diagnostics"]["parameters"].size(), r.tuned_names.size());
+}
+
+}  // namespace
+}  // namespace tuner

@@ -1,0 +1,129 @@
+// Deployability diagnostics of a tuned gain set: what a control engineer checks before putting
+// the gains on a robot, computed for every run's final gains on every tuning and held-out
+// scenario (docs/metrics.md, Diagnostics).
+//
+//  - parameters within `bound_margin` (1 %) of a bound, in log space for log-scaled ones: the
+//    optimum may lie outside the box;
+//  - held-out cost / tuning cost above `heldout_ratio` (1.5): the tuning scenarios do not cover
+//    what the held-out ones test;
+//  - tuned cost against the controller's untuned defaults and against the reference controller,
+//    on the tuning and on the held-out scenarios (same scenario draws as the final scoring);
+//  - per actuator channel and scenario: time at saturation (> `saturation`, 5 %), peak command
+//    over the limit, torque total variation per second, and the share of steps whose torque
+//    increment reverses sign (> `reversal`, 0.2; a period-2 limit cycle scores ~1);
+//  - objective terms that a scenario does not excite (reference value below the term's floor);
+//  - rollouts of the final gains that did not complete.
+// Each flag names what it found and says what to do. Severity "warning" fails the check
+// (Diagnostics::pass()), "info" does not.
+//
+// Thread safety: pure functions of their arguments.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "plant/model.hpp"
+#include "tuner/optimizer.hpp"
+#include "tuner/rollout.hpp"
+
+namespace tuner {
+
+struct DiagnosticThresholds {
+  double bound_margin = 0.01;  ///< fraction of the (log) range
+  double heldout_ratio = 1.5;  ///< held-out / tuning cost
+  double saturation = 0.05;    ///< fraction of the time at a limit, per channel
+  double reversal = 0.2;       ///< reversal fraction, per channel
+};
+
+/// Actuator figures of one channel of one rollout.
+struct ChannelDiagnostics {
+  std::string channel;               ///< generalised-velocity name, e.g. "phi_R", "q1"
+  double saturation_fraction = 0.0;  ///< -, time with |tau_cmd| at the limit / duration
+  double peak_ratio = 0.0;  ///< -, max |tau_cmd| / limit (0 without a limit); > 1: commands
+                            ///< beyond what the actuator gives
+  double total_variation_per_s = 0.0;  ///< N m/s, sum |tau_k - tau_{k-1}| / duration (applied)
+  double reversal_fraction = 0.0;      ///< -, tuner::reversal_fraction of the applied torque
+};
+
+/// channel_diagnostics of every channel of a recorded trace (>= 2 samples).
+std::vector<ChannelDiagnostics> channel_diagnostics(const Trace& trace, const plant::Model& model);
+
+struct ScenarioDiagnostics {
+  std::string scenario;
+  bool held_out = false;
+  bool completed = true;
+  std::string stop_reason;  ///< "completed" or the reason the rollout stopped
+  double cost = 0.0;        ///< the tuned gains' scenario cost
+  double default_cost = std::numeric_limits<double>::quiet_NaN();    ///< untuned defaults
+  double reference_cost = std::numeric_limits<double>::quiet_NaN();  ///< reference controller
+  std::vector<ChannelDiagnostics> channels;
+  /// Objective terms whose reference value is below their floor on this scenario, with the
+  /// values: {metric, reference value, floor}.
+  struct Unexcited {
+    std::string metric;
+    double reference = 0.0, floor = 0.0;
+  };
+  std::vector<Unexcited> not_excited;
+};
+
+struct ParameterPosition {
+  std::string name;
+  double value = 0.0, lower = 0.0, upper = 0.0;
+  bool log_scale = false;
+  double position = 0.0;  ///< in [0, 1]: where the value sits in its (log) range
+  bool near_bound = false;
+};
+
+struct DiagnosticFlag {
+  std::string severity;  ///< "warning" | "info"
+  std::string code;      ///< near_bound, heldout_ratio, worse_than_defaults,
+                         ///< worse_than_reference, saturation, reversal, not_excited, failed
+  std::string message;   ///< what was found, with the numbers
+  std::string advice;    ///< what to do
+};
+
+struct Diagnostics {
+  DiagnosticThresholds thresholds{};
+  std::vector<ParameterPosition> parameters;
+  double tuning_cost = std::numeric_limits<double>::quiet_NaN();
+  double validation_cost = std::numeric_limits<double>::quiet_NaN();
+  double heldout_ratio = std::numeric_limits<double>::quiet_NaN();  ///< validation / tuning
+  double default_tuning_cost = std::numeric_limits<double>::quiet_NaN();
+  double default_validation_cost = std::numeric_limits<double>::quiet_NaN();
+  double reference_tuning_cost = std::numeric_limits<double>::quiet_NaN();
+  double reference_validation_cost = std::numeric_limits<double>::quiet_NaN();
+  std::vector<ScenarioDiagnostics> scenarios;  ///< tuning first, then held out
+  std::vector<DiagnosticFlag> flags;
+  /// True when no flag is a warning.
+  bool pass() const;
+  nlohmann::json to_json() const;
+};
+
+/// Where each tuned value sits in its bounds, and which are within thresholds.bound_margin.
+std::vector<ParameterPosition> parameter_positions(const Bounds& bounds,
+                                                   const std::vector<std::string>& names,
+                                                   const Eigen::VectorXd& x,
+                                                   const DiagnosticThresholds& thresholds);
+
+/// Adds the flags of `d` (its parameters, costs and scenarios already filled) to d->flags.
+void add_flags(Diagnostics* d);
+
+struct ScenarioScore;
+class Evaluator;
+
+/// The diagnostics of tuned vector x with full parameters `params` (x's values, fitted RBF
+/// weights), from its final scores on the tuning and validation scenarios (run, batch: their
+/// draws), their traces (tuning first, then validation; a trace per score), the evaluator's
+/// reference controller costs, and a scoring of the untuned defaults (Evaluator::
+/// initial_point()) with the same draws, which this function runs.
+Diagnostics diagnose(Evaluator& evaluator, const Eigen::VectorXd& x,
+                     const std::vector<ScenarioScore>& tuning,
+                     const std::vector<ScenarioScore>& validation,
+                     const std::vector<Trace>& traces, std::uint64_t run, std::uint64_t batch,
+                     const DiagnosticThresholds& thresholds = {});
+
+}  // namespace tuner

@@ -1,0 +1,306 @@
+#include "tuner/diagnostics.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "tuner/evaluator.hpp"
+#include "tuner/metrics.hpp"
+#include "tuner/objective.hpp"
+
+namespace tuner {
+namespace {
+
+using nlohmann::json;
+
+std::string g3(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", v);
+  return buf;
+}
+
+std::string pct(double fraction) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.1f %%", 100.0 * fraction);
+  return buf;
+}
+
+json num(double v) {
+  return std::isfinite(v) ? json(v) : json(nullptr);
+}
+
+}  // namespace
+
+std::vector<ChannelDiagnostics> channel_diagnostics(const Trace& tr, const plant::Model& model) {
+  std::vector<ChannelDiagnostics> out;
+  if (tr.samples < 2) return out;
+  const std::span<const double> t = tr.time();
+  const double T = t.back() - t.front();
+  for (int c = 0; c < tr.nv; ++c) {
+    const auto ta = tr.row(tr.tau_applied, c), tc = tr.row(tr.tau_cmd, c);
+    const double limit = model.torque_limits()(c);
+    ChannelDiagnostics d;
+    d.channel = model.v_names()[static_cast<size_t>(c)];
+    const bool limited = std::isfinite(limit);
+    d.saturation_fraction = limited ? saturation_fraction(t, tc, limit) : 0.0;
+    d.peak_ratio = limited ? max_abs(tc) / limit : 0.0;
+    d.total_variation_per_s = T > 0.0 ? chattering(t, ta) : 0.0;
+    d.reversal_fraction = reversal_fraction(ta, reversal_deadband(limit));
+    out.push_back(d);
+  }
+  return out;
+}
+
+std::vector<ParameterPosition> parameter_positions(const Bounds& b,
+                                                   const std::vector<std::string>& names,
+                                                   const Eigen::VectorXd& x,
+                                                   const DiagnosticThresholds& th) {
+  std::vector<ParameterPosition> out;
+  for (int j = 0; j < b.dimension(); ++j) {
+    ParameterPosition p;
+    p.name = j < static_cast<int>(names.size()) ? names[static_cast<size_t>(j)] : "x" +
+                                                                                      std::to_string(j);
+    p.value = x(j);
+    p.lower = b.lower(j);
+    p.upper = b.upper(j);
+    p.log_scale = b.is_log(j);
+    const double v = p.log_scale ? std::log(p.value) : p.value;
+    const double lo = p.log_scale ? std::log(p.lower) : p.lower;
+    const double hi = p.log_scale ? std::log(p.upper) : p.upper;
+    p.position = hi > lo ? std::clamp((v - lo) / (hi - lo), 0.0, 1.0) : 0.5;
+    p.near_bound = p.position <= th.bound_margin || p.position >= 1.0 - th.bound_margin;
+    out.push_back(p);
+  }
+  return out;
+}
+
+void add_flags(Diagnostics* d) {
+  const DiagnosticThresholds& th = d->thresholds;
+  auto flag = [&](const char* severity, const char* code, std::string message,
+                  std::string advice) {
+    d->flags.push_back({severity, code, std::move(message), std::move(advice)});
+  };
+  for (const ParameterPosition& p : d->parameters) {
+    if (!p.near_bound) continue;
+    const bool upper = p.position >= 0.5;
+    flag("warning", "near_bound",
+         p.name + " = " + g3(p.value) + " is within " + pct(th.bound_margin) + " of its " +
+             (upper ? "upper" : "lower") + " bound " + g3(upper ? p.upper : p.lower) +
+             (p.log_scale ? " (log scale)" : ""),
+         "the best gain may lie outside the box: widen the bound of " + p.name +
+             " (controller.parameters), or, if the objective keeps rewarding ever " +
+             (upper ? "larger" : "smaller") +
+             " values, add what limits them in practice (saturation/reversal penalties, a "
+             "scenario with noise or a payload)");
+  }
+  if (std::isfinite(d->heldout_ratio) && d->heldout_ratio > th.heldout_ratio) {
+    flag("warning", "heldout_ratio",
+         "held-out cost " + g3(d->validation_cost) + " is " + g3(d->heldout_ratio) +
+             " times the tuning cost " + g3(d->tuning_cost) + " (limit " + g3(th.heldout_ratio) +
+             ")",
+         "the tuning scenarios do not cover what the held-out scenarios test: add a tuning "
+         "scenario of the same kind (another wind speed or direction, payload, noise level)");
+  }
+  auto compare = [&](double tuned, double other, const char* code, const char* who,
+                     const char* where) {
+    if (!(std::isfinite(tuned) && std::isfinite(other)) || !(tuned >= other)) return;
+    flag("warning", code,
+         std::string("the tuned gains cost ") + g3(tuned) + " on the " + where +
+             " scenarios, no better than " + who + " (" + g3(other) + ")",
+         "the search did not find better gains than its start: check the tuned parameters and "
+         "bounds, raise the budget, or reconsider the objective's terms");
+  };
+  compare(d->tuning_cost, d->default_tuning_cost, "worse_than_defaults", "the untuned defaults",
+          "tuning");
+  compare(d->validation_cost, d->default_validation_cost, "worse_than_defaults",
+          "the untuned defaults", "held-out");
+  compare(d->tuning_cost, d->reference_tuning_cost, "worse_than_reference",
+          "the reference controller", "tuning");
+  compare(d->validation_cost, d->reference_validation_cost, "worse_than_reference",
+          "the reference controller", "held-out");
+  // Not-excited terms: a warning when no tuning scenario excites the term, else info.
+  std::vector<std::string> excited_somewhere, unexcited;
+  for (const ScenarioDiagnostics& s : d->scenarios) {
+    const std::string where = std::string(s.held_out ? "held-out" : "tuning") + " scenario \"" +
+                              s.scenario + "\"";
+    if (!s.completed)
+      flag("warning", "failed", "the tuned gains' rollout on " + where + " stopped early (" +
+                                    s.stop_reason + ")",
+           "the gains are not safe there: add that scenario to the tuning scenarios or narrow "
+           "the bounds");
+    for (const ChannelDiagnostics& c : s.channels) {
+      if (c.saturation_fraction > th.saturation)
+        flag("warning", "saturation",
+             c.channel + " is at its torque limit " + pct(c.saturation_fraction) +
+                 " of the time on " + where + " (limit " + pct(th.saturation) +
+                 "; peak command " + g3(c.peak_ratio) + " x the limit)",
+             "raise objective.penalties.saturation, lower the gain bounds, or soften the "
+             "reference (reference.base.max_acceleration)");
+      if (c.reversal_fraction > th.reversal)
+        flag("warning", "reversal",
+             c.channel + ": the torque increment reverses sign at " + pct(c.reversal_fraction) +
+                 " of the control steps on " + where + " (limit " + pct(th.reversal) +
+                 "; a period-2 limit cycle scores 100 %)",
+             "the loop chatters at the control rate: raise objective.penalties.reversal, lower "
+             "the upper bounds of the gains, or widen the boundary layer of the switching term");
+    }
+  }
+  for (const ScenarioDiagnostics& s : d->scenarios) {
+    if (s.held_out) continue;
+    for (const auto& u : s.not_excited)
+      if (std::find(unexcited.begin(), unexcited.end(), u.metric) == unexcited.end())
+        unexcited.push_back(u.metric);
+  }
+  for (const std::string& m : unexcited) {
+    std::string where;
+    bool somewhere = false;
+    double ref = 0.0, floor = 0.0;
+    for (const ScenarioDiagnostics& s : d->scenarios) {
+      if (s.held_out) continue;
+      bool here = false;
+      for (const auto& u : s.not_excited)
+        if (u.metric == m) {
+          here = true;
+          ref = u.reference;
+          floor = u.floor;
+        }
+      if (here)
+        where += (where.empty() ? "\"" : ", \"") + s.scenario + "\"";
+      else
+        somewhere = true;
+    }
+    flag(somewhere ? "info" : "warning", "not_excited",
+         m + " is not excited on tuning scenario(s) " + where + ": the reference controller's " +
+             "value " + g3(ref) + " is below the floor " + g3(floor) +
+             (somewhere ? " there (other tuning scenarios excite it)" : " on every tuning scenario"),
+         somewhere ? "nothing to do if that is expected; the term costs its value / floor there"
+                   : "the term measures nothing the tuning scenarios provoke: add a scenario that "
+                     "excites it (side wind or a curved path for lateral errors) or drop it");
+  }
+}
+
+Diagnostics diagnose(Evaluator& ev, const Eigen::VectorXd& x,
+                     const std::vector<ScenarioScore>& tuning,
+                     const std::vector<ScenarioScore>& validation,
+                     const std::vector<Trace>& traces, std::uint64_t run, std::uint64_t batch,
+                     const DiagnosticThresholds& thresholds) {
+  const TuningProblem& pb = ev.problem();
+  Diagnostics d;
+  d.thresholds = thresholds;
+  d.parameters = parameter_positions(ev.bounds(), ev.tuned_names(), x, thresholds);
+  const controllers::Params defaults = ev.params_for(ev.initial_point());
+  std::vector<ScenarioScore> dt, dv;
+  dt = ev.score(defaults, pb.scenarios, run, batch, &d.default_tuning_cost);
+  if (!pb.validation.empty())
+    dv = ev.score(defaults, pb.validation, run, batch, &d.default_validation_cost);
+  auto aggregate = [&](const std::vector<ScenarioScore>& ss) {
+    std::vector<double> c;
+    for (const auto& s : ss) c.push_back(s.cost);
+    return c.empty() ? std::numeric_limits<double>::quiet_NaN() : aggregate_costs(pb.objective, c);
+  };
+  d.tuning_cost = aggregate(tuning);
+  d.validation_cost = aggregate(validation);
+  if (std::isfinite(d.validation_cost) && d.tuning_cost > 0.0)
+    d.heldout_ratio = d.validation_cost / d.tuning_cost;
+  const std::vector<double>& rc = ev.reference_costs();
+  const std::vector<std::vector<double>>& rv = ev.reference_values();
+  const size_t nt = pb.scenarios.size();
+  if (rc.size() == nt + pb.validation.size()) {
+    d.reference_tuning_cost = aggregate_costs(
+        pb.objective, std::span<const double>(rc.data(), nt));
+    if (!pb.validation.empty())
+      d.reference_validation_cost = aggregate_costs(
+          pb.objective, std::span<const double>(rc.data() + nt, pb.validation.size()));
+  }
+  const plant::Model nominal(pb.plant);
+  for (int held = 0; held < 2; ++held) {
+    const auto& scores = held ? validation : tuning;
+    const auto& defs = held ? dv : dt;
+    for (size_t s = 0; s < scores.size(); ++s) {
+      const size_t k = held ? nt + s : s;  // index over tuning then validation
+      ScenarioDiagnostics sd;
+      sd.scenario = scores[s].scenario;
+      sd.held_out = held == 1;
+      sd.completed = scores[s].result.completed();
+      sd.stop_reason = to_string(scores[s].result.reason);
+      sd.cost = scores[s].cost;
+      if (s < defs.size()) sd.default_cost = defs[s].cost;
+      if (k < rc.size()) sd.reference_cost = rc[k];
+      if (k < traces.size()) sd.channels = channel_diagnostics(traces[k], nominal);
+      if (k < rv.size())
+        for (size_t i = 0; i < pb.objective.terms.size(); ++i) {
+          const double f = term_floor(pb.objective, i, pb.simulation.duration);
+          if (std::abs(rv[k][i]) < f)
+            sd.not_excited.push_back({pb.objective.terms[i].metric, rv[k][i], f});
+        }
+      d.scenarios.push_back(std::move(sd));
+    }
+  }
+  add_flags(&d);
+  return d;
+}
+
+bool Diagnostics::pass() const {
+  for (const DiagnosticFlag& f : flags)
+    if (f.severity == "warning") return false;
+  return true;
+}
+
+json Diagnostics::to_json() const {
+  json params = json::array();
+  for (const ParameterPosition& p : parameters)
+    params.push_back({{"name", p.name},
+                      {"value", p.value},
+                      {"lower", p.lower},
+                      {"upper", p.upper},
+                      {"log_scale", p.log_scale},
+                      {"position", p.position},
+                      {"near_bound", p.near_bound}});
+  json scenarios = json::array();
+  for (const ScenarioDiagnostics& s : this->scenarios) {
+    json channels = json::array();
+    for (const ChannelDiagnostics& c : s.channels)
+      channels.push_back({{"channel", c.channel},
+                          {"saturation_fraction", num(c.saturation_fraction)},
+                          {"peak_ratio", num(c.peak_ratio)},
+                          {"total_variation_per_s", num(c.total_variation_per_s)},
+                          {"reversal_fraction", num(c.reversal_fraction)}});
+    json unexcited = json::array();
+    for (const auto& u : s.not_excited)
+      unexcited.push_back(
+          {{"metric", u.metric}, {"reference", num(u.reference)}, {"floor", num(u.floor)}});
+    scenarios.push_back({{"scenario", s.scenario},
+                         {"held_out", s.held_out},
+                         {"completed", s.completed},
+                         {"stop_reason", s.stop_reason},
+                         {"cost", num(s.cost)},
+                         {"default_cost", num(s.default_cost)},
+                         {"reference_cost", num(s.reference_cost)},
+                         {"channels", channels},
+                         {"not_excited", unexcited}});
+  }
+  json flags_json = json::array();
+  for (const DiagnosticFlag& f : flags)
+    flags_json.push_back({{"severity", f.severity},
+                          {"code", f.code},
+                          {"message", f.message},
+                          {"advice", f.advice}});
+  return json{{"pass", pass()},
+              {"thresholds",
+               {{"bound_margin", thresholds.bound_margin},
+                {"heldout_ratio", thresholds.heldout_ratio},
+                {"saturation", thresholds.saturation},
+                {"reversal", thresholds.reversal}}},
+              {"parameters", params},
+              {"tuning_cost", num(tuning_cost)},
+              {"validation_cost", num(validation_cost)},
+              {"heldout_ratio", num(heldout_ratio)},
+              {"default_tuning_cost", num(default_tuning_cost)},
+              {"default_validation_cost", num(default_validation_cost)},
+              {"reference_tuning_cost", num(reference_tuning_cost)},
+              {"reference_validation_cost", num(reference_validation_cost)},
+              {"scenarios", scenarios},
+              {"flags", flags_json}};
+}
+
+}  // namespace tuner
