@@ -123,6 +123,34 @@ std::string verdict_section(const json& run) {
   b += "<p class=\"note\">With normalisation a cost of 1 means as good as the reference "
        "controller on that scenario. Held-out / tuning = " +
        svg::escape(text(d.value("heldout_ratio", json()))) + ".</p>\n";
+  // The objective and the reference it normalises by: raw values per scenario.
+  const json terms = d.value("terms", json::array());
+  const std::string ref = d.value("reference_controller", std::string());
+  if (!terms.empty()) {
+    std::string list;
+    for (const auto& t : terms)
+      list += (list.empty() ? "" : ", ") + t.value("metric", std::string()) + " (weight " +
+              text(t.value("weight", json())) + ")";
+    b += "<h3>Objective</h3>\n<p>Terms: " + svg::escape(list) + ". " +
+         (ref.empty() ? std::string("Raw weighted sum (no normalisation).")
+                      : "Each term is divided by the reference controller <b>" +
+                            svg::escape(ref) +
+                            "</b>'s value on the same scenario (at least the term's floor), "
+                            "the sum by the sum of the weights; the saturation and reversal "
+                            "penalties are added.") +
+         "</p>\n";
+    std::vector<std::vector<std::string>> rows;
+    for (const auto& sc : d.value("scenarios", json::array()))
+      for (const auto& t : sc.value("reference_terms", json::array())) {
+        const bool unexcited = std::abs(t.value("reference", 0.0)) < t.value("floor", 0.0);
+        rows.push_back({sc.value("scenario", std::string()) +
+                            (sc.value("held_out", false) ? " (held out)" : ""),
+                        t.value("metric", std::string()), text(t.value("reference", json())),
+                        text(t.value("floor", json())), unexcited ? "not excited" : ""});
+      }
+    if (!rows.empty())
+      b += html_table({"scenario", "term", ref + " value (metric unit)", "floor", ""}, rows);
+  }
   // Parameters in their bounds.
   const json params = d.value("parameters", json::array());
   if (!params.empty()) {

@@ -10,6 +10,7 @@
 
 #include "results/files.hpp"
 #include "test_support.hpp"
+#include "tuner/diagnostics.hpp"
 
 namespace results {
 namespace {
@@ -54,6 +55,31 @@ tuner::Trace synthetic_trace() {
   return t;
 }
 
+TEST(Report, VerdictComesFirstWithTheWarningsAndWhereEachGainSits) {
+  nlohmann::json record = test::synthetic_record();
+  tuner::Diagnostics d;
+  d.parameters = tuner::parameter_positions(
+      tuner::Bounds{Eigen::Vector2d(0.5, 0.1), Eigen::Vector2d(1.0, 500.0), {false, true}},
+      {"alpha", "lambda_arm"}, Eigen::Vector2d(0.75, 499.0), d.thresholds);
+  d.tuning_cost = 0.2;
+  d.validation_cost = 0.9;
+  d.heldout_ratio = 4.5;
+  tuner::add_flags(&d);
+  for (auto& run : record["runs"]) run["diagnostics"] = d.to_json();
+  const std::string html = render_report_html(record, {});
+  const size_t verdict = html.find("<section id=\"verdict\"");
+  ASSERT_NE(verdict, std::string::npos);
+  EXPECT_LT(verdict, html.find("<section id=\"gains\""));
+  EXPECT_LT(html.find("<section id=\"metrics\""), html.find("<section id=\"provenance\""));
+  EXPECT_NE(html.find("deployability warning(s)"), std::string::npos);
+  EXPECT_NE(html.find("lambda_arm = 499 is within 1.0 % of its upper bound 500"),
+            std::string::npos);
+  EXPECT_NE(html.find("held-out cost 0.9 is 4.5 times the tuning cost 0.2"), std::string::npos);
+  EXPECT_NE(html.find("class=\"range edge\""), std::string::npos);  // lambda_arm's bar
+  EXPECT_NE(html.find("left:49.0%"), std::string::npos);            // alpha at the middle
+  EXPECT_EQ(test::check_markup(html), "");
+}
+
 TEST(Report, EverySectionWellFormedAndFinite) {
   const nlohmann::json record = test::synthetic_record();
   const tuner::Trace trace = synthetic_trace();
@@ -61,8 +87,8 @@ TEST(Report, EverySectionWellFormedAndFinite) {
   in.run_folder = "runs/fosmc-circle/20250314T092653Z-1-0";
   in.traces = {{"nominal", &trace, false}, {"payload", &trace, true}};
   const std::string html = render_report_html(record, in);
-  for (const char* id : {"summary", "provenance", "gains", "runs", "convergence", "tracking",
-                         "errors", "torques", "metrics"})
+  for (const char* id : {"summary", "verdict", "provenance", "gains", "runs", "convergence",
+                         "tracking", "errors", "torques", "metrics"})
     EXPECT_NE(html.find(std::string("<section id=\"") + id + "\""), std::string::npos) << id;
   EXPECT_EQ(test::check_markup(html), "");
   EXPECT_TRUE(test::attributes_finite(html));

@@ -122,8 +122,16 @@ TEST(Diagnostics, EveryRunCarriesThemAndTheDefaultsAreScoredWithTheFinalDraws) {
   ev.score(ev.params_for(ev.initial_point()), p.scenarios, 1, kFinalScoreBatch, &agg);
   EXPECT_EQ(d.default_tuning_cost, agg);
   ASSERT_EQ(d.scenarios.size(), 2 * p.scenarios.size());
-  for (const auto& sc : d.scenarios)
+  for (size_t k = 0; k < d.scenarios.size(); ++k) {
+    const auto& sc = d.scenarios[k];
     EXPECT_EQ(sc.channels.size(), static_cast<size_t>(ev.controller().num_channels()));
+    // The reference's raw term values are the evaluator's normalisation values.
+    ASSERT_EQ(sc.reference_terms.size(), p.objective.terms.size());
+    for (size_t i = 0; i < p.objective.terms.size(); ++i)
+      EXPECT_EQ(sc.reference_terms[i].reference, ev.reference_values()[k][i]);
+    EXPECT_EQ(sc.reference_cost, ev.reference_costs()[k]);
+  }
+  EXPECT_EQ(d.reference_controller, "pid");
   EXPECT_EQ(r.to_json()["diagnostics"]["parameters"].size(), r.tuned_names.size());
 }
 

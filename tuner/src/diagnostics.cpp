@@ -188,6 +188,8 @@ Diagnostics diagnose(Evaluator& ev, const Eigen::VectorXd& x,
   Diagnostics d;
   d.thresholds = thresholds;
   d.parameters = parameter_positions(ev.bounds(), ev.tuned_names(), x, thresholds);
+  if (pb.objective.normalise) d.reference_controller = pb.reference_controller_type;
+  for (const ObjectiveTerm& t : pb.objective.terms) d.terms.emplace_back(t.metric, t.weight);
   const controllers::Params defaults = ev.params_for(ev.initial_point());
   std::vector<ScenarioScore> dt, dv;
   dt = ev.score(defaults, pb.scenarios, run, batch, &d.default_tuning_cost);
@@ -229,9 +231,11 @@ Diagnostics diagnose(Evaluator& ev, const Eigen::VectorXd& x,
       if (k < traces.size()) sd.channels = channel_diagnostics(traces[k], nominal);
       if (k < rv.size())
         for (size_t i = 0; i < pb.objective.terms.size(); ++i) {
-          const double f = term_floor(pb.objective, i, pb.simulation.duration);
-          if (std::abs(rv[k][i]) < f)
-            sd.not_excited.push_back({pb.objective.terms[i].metric, rv[k][i], f});
+          const ScenarioDiagnostics::TermReference tr{
+              pb.objective.terms[i].metric, rv[k][i],
+              term_floor(pb.objective, i, pb.simulation.duration)};
+          sd.reference_terms.push_back(tr);
+          if (std::abs(tr.reference) < tr.floor) sd.not_excited.push_back(tr);
         }
       d.scenarios.push_back(std::move(sd));
     }
@@ -265,10 +269,13 @@ json Diagnostics::to_json() const {
                           {"peak_ratio", num(c.peak_ratio)},
                           {"total_variation_per_s", num(c.total_variation_per_s)},
                           {"reversal_fraction", num(c.reversal_fraction)}});
-    json unexcited = json::array();
-    for (const auto& u : s.not_excited)
-      unexcited.push_back(
-          {{"metric", u.metric}, {"reference", num(u.reference)}, {"floor", num(u.floor)}});
+    auto term_refs = [](const std::vector<ScenarioDiagnostics::TermReference>& v) {
+      json a = json::array();
+      for (const auto& u : v)
+        a.push_back(
+            {{"metric", u.metric}, {"reference", num(u.reference)}, {"floor", num(u.floor)}});
+      return a;
+    };
     scenarios.push_back({{"scenario", s.scenario},
                          {"held_out", s.held_out},
                          {"completed", s.completed},
@@ -277,7 +284,8 @@ json Diagnostics::to_json() const {
                          {"default_cost", num(s.default_cost)},
                          {"reference_cost", num(s.reference_cost)},
                          {"channels", channels},
-                         {"not_excited", unexcited}});
+                         {"reference_terms", term_refs(s.reference_terms)},
+                         {"not_excited", term_refs(s.not_excited)}});
   }
   json flags_json = json::array();
   for (const DiagnosticFlag& f : flags)
@@ -285,7 +293,12 @@ json Diagnostics::to_json() const {
                           {"code", f.code},
                           {"message", f.message},
                           {"advice", f.advice}});
+  json terms_json = json::array();
+  for (const auto& [metric, weight] : terms)
+    terms_json.push_back({{"metric", metric}, {"weight", weight}});
   return json{{"pass", pass()},
+              {"reference_controller", reference_controller},
+              {"terms", terms_json},
               {"thresholds",
                {{"bound_margin", thresholds.bound_margin},
                 {"heldout_ratio", thresholds.heldout_ratio},

@@ -321,16 +321,21 @@ double chattering(std::span<const double> t, std::span<const double> tau) {
   return total_variation / (t.back() - t.front());
 }
 
-double reversal_fraction(std::span<const double> tau, double deadband) {
+std::size_t reversal_count(std::span<const double> tau, double deadband) {
   if (!(deadband >= 0.0)) fail("reversal_fraction", "deadband: must be >= 0");
-  if (tau.size() < 3) return 0.0;
   std::size_t reversals = 0;
   for (std::size_t k = 1; k + 1 < tau.size(); ++k) {
     const double d0 = tau[k] - tau[k - 1], d1 = tau[k + 1] - tau[k];
     if (std::abs(d0) > deadband && std::abs(d1) > deadband && (d0 < 0.0) != (d1 < 0.0))
       ++reversals;
   }
-  return static_cast<double>(reversals) / static_cast<double>(tau.size() - 2);
+  return reversals;
+}
+
+double reversal_fraction(std::span<const double> tau, double deadband) {
+  const std::size_t reversals = reversal_count(tau, deadband);
+  return tau.size() < 3 ? 0.0
+                        : static_cast<double>(reversals) / static_cast<double>(tau.size() - 2);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -127,13 +127,11 @@ const Metrics& MetricBoundAccumulator::update(const Trace& tr) {
             saturation_fraction(t, tcmd.subspan(c0, cn), limit) * span;
       sums_.variation += chattering(t, ta) * span;
       // Reversals at samples k whose increment d_k = tau_{k+1} - tau_k is new: k >= lo - 1.
-      const auto all = tr.row(tr.tau_applied, c);
-      const double db = reversal_deadband(limit);
-      for (std::size_t k = std::max<std::size_t>(lo, 2) - 1; k + 1 < n; ++k) {
-        const double d0 = all[k] - all[k - 1], d1 = all[k + 1] - all[k];
-        if (std::abs(d0) > db && std::abs(d1) > db && (d0 < 0.0) != (d1 < 0.0))
-          sums_.reversals[static_cast<std::size_t>(c)] += 1.0;
-      }
+      // (the interior samples of the span from k0 - 1 are k0 .. n - 2).
+      const std::size_t k0 = std::max<std::size_t>(lo, 2) - 1;
+      if (k0 + 1 < n)
+        sums_.reversals[static_cast<std::size_t>(c)] += static_cast<double>(reversal_count(
+            tr.row(tr.tau_applied, c).subspan(k0 - 1, n - k0 + 1), reversal_deadband(limit)));
     }
   }
   done_ = N;

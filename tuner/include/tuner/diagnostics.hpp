@@ -24,6 +24,7 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "plant/model.hpp"
@@ -61,13 +62,15 @@ struct ScenarioDiagnostics {
   double default_cost = std::numeric_limits<double>::quiet_NaN();    ///< untuned defaults
   double reference_cost = std::numeric_limits<double>::quiet_NaN();  ///< reference controller
   std::vector<ChannelDiagnostics> channels;
-  /// Objective terms whose reference value is below their floor on this scenario, with the
-  /// values: {metric, reference value, floor}.
-  struct Unexcited {
+  /// The reference controller's raw value of every objective term on this scenario (in the
+  /// metric's unit) and the term's floor: {metric, reference value, floor}.
+  struct TermReference {
     std::string metric;
     double reference = 0.0, floor = 0.0;
   };
-  std::vector<Unexcited> not_excited;
+  std::vector<TermReference> reference_terms;  ///< empty without normalisation
+  /// The terms whose reference value is below their floor (not excited on this scenario).
+  std::vector<TermReference> not_excited;
 };
 
 struct ParameterPosition {
@@ -88,6 +91,9 @@ struct DiagnosticFlag {
 
 struct Diagnostics {
   DiagnosticThresholds thresholds{};
+  std::string reference_controller;  ///< type of the normalising controller ("" without)
+  /// The objective's terms: {metric, weight}.
+  std::vector<std::pair<std::string, double>> terms;
   std::vector<ParameterPosition> parameters;
   double tuning_cost = std::numeric_limits<double>::quiet_NaN();
   double validation_cost = std::numeric_limits<double>::quiet_NaN();

@@ -20,6 +20,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstddef>
 #include <optional>
 #include <span>
 #include <string_view>
@@ -150,6 +151,8 @@ double chattering(std::span<const double> t, std::span<const double> tau);
 /// above the deadband about 2/3. Dimensionless, in [0, 1]; 0 for N < 3. The deadband keeps
 /// round-off-level wiggles of a settled command from counting.
 double reversal_fraction(std::span<const double> tau, double deadband);
+/// The numerator of reversal_fraction(): reversals at the interior samples of `tau`.
+std::size_t reversal_count(std::span<const double> tau, double deadband);
 
 // ---------------------------------------------------------------------------------------------
 // Planar path errors of a mobile base against a reference pose, sample-wise.
