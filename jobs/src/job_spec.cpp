@@ -146,8 +146,51 @@ std::string to_string(plant::Wind::Profile p) {
   return "one_minus_cosine";
 }
 
-ScenarioSpec parse_scenario(const json& s) {
+// Actuation / sensing: the given fields of `j` over `base` (the job's, or the defaults).
+plant::Actuation parse_actuation(const json& j, plant::Actuation a) {
+  for (auto [name, spec] : {std::pair<const char*, plant::ActuatorSpec*>{"wheels", &a.wheels},
+                            {"joints", &a.joints}}) {
+    const json& g = sub(j, name);
+    spec->time_constant = num(g, "time_constant", spec->time_constant);
+    spec->delay = integer(g, "delay", spec->delay);
+    spec->rate_limit = num(g, "rate_limit", spec->rate_limit);
+  }
+  return a;
+}
+
+plant::Sensing parse_sensing(const json& j, plant::Sensing s) {
+  for (auto [name, spec] : {std::pair<const char*, plant::SensorSpec*>{"wheels", &s.wheels},
+                            {"joints", &s.joints}}) {
+    const json& g = sub(j, name);
+    spec->delay = integer(g, "delay", spec->delay);
+    spec->counts_per_revolution = num(g, "counts_per_revolution", spec->counts_per_revolution);
+  }
+  return s;
+}
+
+json actuation_json(const plant::Actuation& a) {
+  json j;
+  for (auto [name, spec] : {std::pair<const char*, const plant::ActuatorSpec*>{"wheels", &a.wheels},
+                            {"joints", &a.joints}}) {
+    j[name] = {{"time_constant", spec->time_constant}, {"delay", spec->delay}};
+    if (std::isfinite(spec->rate_limit)) j[name]["rate_limit"] = spec->rate_limit;
+  }
+  return j;
+}
+
+json sensing_json(const plant::Sensing& s) {
+  json j;
+  for (auto [name, spec] : {std::pair<const char*, const plant::SensorSpec*>{"wheels", &s.wheels},
+                            {"joints", &s.joints}})
+    j[name] = {{"delay", spec->delay}, {"counts_per_revolution", spec->counts_per_revolution}};
+  return j;
+}
+
+ScenarioSpec parse_scenario(const json& s, const plant::Actuation& actuation,
+                            const plant::Sensing& sensing) {
   ScenarioSpec sc;
+  sc.actuation = parse_actuation(sub(s, "actuation"), actuation);
+  sc.sensing = parse_sensing(sub(s, "sensing"), sensing);
   sc.name = str(s, "name", "nominal");
   plant::Environment& env = sc.environment;
   if (has(s, "wind")) {
@@ -233,6 +276,8 @@ json scenario_to_json(const ScenarioSpec& sc) {
   j["sensor_noise"] = {{"position", n.position},       {"heading", n.heading},
                        {"wheel_angle", n.wheel_angle}, {"joint_angle", n.joint_angle},
                        {"wheel_rate", n.wheel_rate},   {"joint_rate", n.joint_rate}};
+  j["actuation"] = actuation_json(sc.actuation);
+  j["sensing"] = sensing_json(sc.sensing);
   j["variations"] = {{"mass_scale", sc.variations.mass_scale},
                      {"inertia_scale", sc.variations.inertia_scale},
                      {"friction_scale", sc.variations.friction_scale}};
@@ -392,14 +437,18 @@ JobSpec parse(const json& job, const std::string& file) {
   spec.controller =
       resolve_controller(sub(job, "controller"), "fosmc", model, s.control_period, true);
 
+  spec.actuation = parse_actuation(sub(job, "actuation"), plant::Actuation{});
+  spec.sensing = parse_sensing(sub(job, "sensing"), plant::Sensing{});
   if (has(job, "scenarios")) {
-    for (const auto& sc : job["scenarios"]) spec.scenarios.push_back(parse_scenario(sc));
+    for (const auto& sc : job["scenarios"])
+      spec.scenarios.push_back(parse_scenario(sc, spec.actuation, spec.sensing));
   } else {
-    spec.scenarios.push_back(parse_scenario(json{{"name", "nominal"}}));
+    spec.scenarios.push_back(
+        parse_scenario(json{{"name", "nominal"}}, spec.actuation, spec.sensing));
   }
   if (has(job, "validation_scenarios")) {
     for (const auto& sc : job["validation_scenarios"]) {
-      spec.validation_scenarios.push_back(parse_scenario(sc));
+      spec.validation_scenarios.push_back(parse_scenario(sc, spec.actuation, spec.sensing));
     }
   }
 
@@ -501,6 +550,8 @@ json resolved_json(const JobSpec& spec) {
   j["reference"] = {{"base", base}, {"arm", arm}};
 
   j["controller"] = controller_to_json(spec.controller, true);
+  j["actuation"] = actuation_json(spec.actuation);
+  j["sensing"] = sensing_json(spec.sensing);
   j["scenarios"] = json::array();
   for (const auto& s : spec.scenarios) j["scenarios"].push_back(scenario_to_json(s));
   j["validation_scenarios"] = json::array();

@@ -8,6 +8,8 @@ tuner::Scenario scenario_from_job(const jobs::ScenarioSpec& s, const std::string
   out.name = s.name;
   out.env = s.environment;
   out.noise = s.sensor_noise;
+  out.actuation = s.actuation;
+  out.sensing = s.sensing;
   if (s.has_payload) {
     out.payload_mass = s.payload.mass;
     out.payload_offset = s.payload.offset;

@@ -120,6 +120,15 @@ bool Scenario::IsValid(std::string* why) const {
   if (!input_disturbance.allFinite()) {
     return fail(why, "input_disturbance", "non-finite", "must be finite");
   }
+  std::string sub;
+  if (!actuation.IsValid(&sub)) {
+    if (why) *why = "actuation." + sub;
+    return false;
+  }
+  if (!sensing.IsValid(&sub)) {
+    if (why) *why = "sensing." + sub;
+    return false;
+  }
   return true;
 }
 
@@ -265,6 +274,7 @@ struct RolloutRun::Impl {
        const controllers::Params& params, const Scenario& scenario, const PreparedReference& ref,
        const SimulationSettings& settings, Trace& trace, bool record_all);
   void sample();
+  void measure_through_sensors();
   void plant_step();
   void begin_plant_step();
   void end_plant_step();
@@ -294,6 +304,16 @@ struct RolloutRun::Impl {
   plant::VecV tau, tau_sat, eta_prev, fric;
   const double filter_gain;  // b of SimulationSettings::velocity_filter_hz (1: no filter)
   plant::VecV eta_filtered;
+  plant::ActuatorChain act;
+  const plant::VecV* drive;  // what the plant steps receive: tau (ideal) or act.delivered()
+  // Measurement delay: ring buffers of the quantised measurements (depth = max delay + 1).
+  const bool sensors_ideal;
+  const int sensor_depth;
+  std::vector<plant::VecQ> q_ring;
+  std::vector<plant::VecV> eta_ring;
+  void after_substep() {
+    if (!act.ideal()) act.advance_substep();
+  }
   plant::VecQ q_prev;
   common::Rng rng;
   ScenarioForces forces;
@@ -370,6 +390,12 @@ RolloutRun::Impl::Impl(const plant::Model& model_, const controllers::Controller
                       ? -std::expm1(-2.0 * M_PI * settings.velocity_filter_hz * T)
                       : 1.0),
       eta_filtered(plant::VecV::Zero(nv)),
+      act(model, scenario.actuation, T, dt),
+      drive(act.ideal() ? &tau : &act.delivered()),
+      sensors_ideal(scenario.sensing.ideal()),
+      sensor_depth(std::max(scenario.sensing.wheels.delay, scenario.sensing.joints.delay) + 1),
+      q_ring(sensors_ideal ? 0 : static_cast<size_t>(sensor_depth), plant::VecQ::Zero(nq)),
+      eta_ring(sensors_ideal ? 0 : static_cast<size_t>(sensor_depth), plant::VecV::Zero(nv)),
       q_prev(plant::VecQ::Zero(nq)),
       rng(scenario.noise_seed),
       forces{plant::EnvironmentForces{&model, &data, &scenario.env}, &scenario.input_disturbance} {
@@ -397,6 +423,7 @@ void RolloutRun::Impl::sample() {
   in.period = T;
   in.q = x.q;
   in.eta = x.eta;
+  if (!sensors_ideal) measure_through_sensors();
   if (scenario.noise.any()) plant::add_sensor_noise(model, scenario.noise, rng, in.q, in.eta);
   if (filter_gain < 1.0) {  // the shared velocity estimator (SimulationSettings)
     if (k == 0) {
@@ -418,6 +445,7 @@ void RolloutRun::Impl::sample() {
   }
   controller.compute(*state, in, tau);
   plant::saturate(model, tau, tau_sat);
+  if (!act.ideal()) act.command(tau);
 
   // Record.
   tr.t[static_cast<size_t>(k)] = t;
@@ -432,7 +460,11 @@ void RolloutRun::Impl::sample() {
     tr.error(c, k) = state->q_ref(c) - x.q(c + arm_q0 - arm_v0);
   }
   tr.tau_cmd.col(k) = tau;
-  tr.tau_applied.col(k) = tau_sat;
+  if (act.ideal()) {
+    tr.tau_applied.col(k) = tau_sat;
+  } else {
+    tr.tau_applied.col(k) = act.delivered();
+  }
   if (record_all) {
     tr.sliding.col(k) = state->sliding;
     tr.compensation.col(k) = state->compensation;
@@ -513,11 +545,36 @@ void RolloutRun::Impl::sample() {
   running = j < K;
 }
 
+void RolloutRun::Impl::measure_through_sensors() {
+  // Quantised measurement of step k into the ring, then the one of step k - d of each group
+  // (the first measurement before there is one that old).
+  plant::quantise_angles(model, scenario.sensing, in.q);
+  const auto slot = [&](int j) { return static_cast<size_t>(j % sensor_depth); };
+  if (k == 0) {
+    for (int j = 0; j < sensor_depth; ++j) {
+      q_ring[static_cast<size_t>(j)] = in.q;
+      eta_ring[static_cast<size_t>(j)] = in.eta;
+    }
+  }
+  q_ring[slot(k)] = in.q;
+  eta_ring[slot(k)] = in.eta;
+  const int dw = scenario.sensing.wheels.delay, dj = scenario.sensing.joints.delay;
+  const plant::VecQ& qw = q_ring[slot(std::max(k - dw, 0))];
+  const plant::VecV& ew = eta_ring[slot(std::max(k - dw, 0))];
+  const plant::VecQ& qj = q_ring[slot(std::max(k - dj, 0))];
+  const plant::VecV& ej = eta_ring[slot(std::max(k - dj, 0))];
+  for (int i = 0; i < arm_q0; ++i) in.q(i) = qw(i);  // base pose and wheel angles
+  for (int i = arm_q0; i < nq; ++i) in.q(i) = qj(i);
+  for (int i = 0; i < arm_v0; ++i) in.eta(i) = ew(i);
+  for (int i = arm_v0; i < nv; ++i) in.eta(i) = ej(i);
+}
+
 void RolloutRun::Impl::plant_step() {
   // Plant over one control period (zero-order hold) from sample k - 1.
   begin_plant_step();
   for (int s = 0; s < substeps; ++s) {
-    plant::step(model, data, settings.integrator, dt, x, tau, forces);
+    plant::step(model, data, settings.integrator, dt, x, *drive, forces);
+    after_substep();
   }
   end_plant_step();
 }
@@ -559,9 +616,13 @@ void advance_pair(RolloutRun& a, int samples_a, RolloutRun& b, int samples_b) {
         A.begin_plant_step();
         B.begin_plant_step();
         const std::array<plant::StepLane<ScenarioForces>, 2> lanes{
-            {{&A.model, &A.data, &A.x, &A.tau, &A.forces},
-             {&B.model, &B.data, &B.x, &B.tau, &B.forces}}};
-        for (int s = 0; s < A.substeps; ++s) plant::step_pair(A.settings.integrator, A.dt, lanes);
+            {{&A.model, &A.data, &A.x, A.drive, &A.forces},
+             {&B.model, &B.data, &B.x, B.drive, &B.forces}}};
+        for (int s = 0; s < A.substeps; ++s) {
+          plant::step_pair(A.settings.integrator, A.dt, lanes);
+          A.after_substep();
+          B.after_substep();
+        }
         A.end_plant_step();
         B.end_plant_step();
         ++A.paired_steps;

@@ -20,6 +20,7 @@
 
 #include "controllers/controller.hpp"
 #include "jobs/validate.hpp"
+#include "plant/actuation.hpp"
 #include "plant/disturbance.hpp"
 #include "plant/integrator.hpp"
 #include "plant/model.hpp"
@@ -75,6 +76,9 @@ struct ScenarioSpec {
   bool has_payload = false;
   plant::Payload payload{};  ///< when has_payload (mass default 0.3 kg)
   plant::SensorNoise sensor_noise{};
+  /// The job's actuation / sensing with this scenario's own fields applied over them.
+  plant::Actuation actuation{};
+  plant::Sensing sensing{};
   Variations variations{};
   /// Seed of the noise / gust streams; empty = derived from the job seed and scenario index.
   std::optional<std::uint64_t> seed;
@@ -174,6 +178,9 @@ struct JobSpec {
   plant::ModelDescription plant{};  ///< from plant::description_from_json
   ReferenceSpec reference{};
   ControllerSpec controller{};
+  /// Drives and sensors of every scenario (a scenario may change any field); ideal by default.
+  plant::Actuation actuation{};
+  plant::Sensing sensing{};
   std::vector<ScenarioSpec> scenarios;             ///< default one "nominal"
   std::vector<ScenarioSpec> validation_scenarios;  ///< default none
   ObjectiveSpec objective{};

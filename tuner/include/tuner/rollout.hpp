@@ -3,13 +3,16 @@
 //
 // Loop (control period T, plant step dt, T = m dt with integer m >= 1):
 //   for k = 0 .. K (t_k = k T, K = floor(duration / T)):
-//     measure: q, eta of the true state + Gaussian sensor noise (common::Rng seeded with the
-//       scenario's noise_seed: deterministic, and the same sequence for every candidate), the
-//       velocities low-pass filtered when settings.velocity_filter_hz > 0;
+//     measure: q, eta of the true state through the scenario's sensors (encoder quantisation,
+//       measurement delay: plant/actuation.hpp) + Gaussian sensor noise (common::Rng seeded
+//       with the scenario's noise_seed: deterministic, and the same sequence for every
+//       candidate), the velocities low-pass filtered when settings.velocity_filter_hz > 0;
 //     references: base sample and arm joint reference at t_k;
 //     tau_k = controller.compute(...)  (held constant over [t_k, t_k+1): zero-order hold);
 //     record sample k; check the early-stop bounds (state, NaN, saturation time);
-//     m plant steps of dt with tau_k (the plant saturates it), environment forces (wind,
+//     m plant steps of dt with tau_k through the scenario's actuator chain (saturation,
+//       rate limit, transport delay, first-order lag: plant/actuation.hpp; ideal by default:
+//       tau_k itself, which the plant saturates) and the environment forces (wind,
 //       surface friction map, end-effector force) and the scenario's constant input
 //       disturbance re-evaluated at every integrator stage.
 // The true plant is the nominal model with the scenario's payload and parameter variations
@@ -45,6 +48,7 @@
 #include <vector>
 
 #include "controllers/controller.hpp"
+#include "plant/actuation.hpp"
 #include "plant/disturbance.hpp"
 #include "plant/integrator.hpp"
 #include "plant/model.hpp"
@@ -65,6 +69,10 @@ struct Scenario {
   /// Constant generalised torque added to the plant (nv, N m), or empty: a matched input
   /// disturbance (used to test disturbance observers).
   Eigen::VectorXd input_disturbance;
+  /// The drives between the controller and the joints, and the sensors (plant/actuation.hpp);
+  /// ideal by default. The same for every controller.
+  plant::Actuation actuation{};
+  plant::Sensing sensing{};
   std::uint64_t noise_seed = 0;
 
   bool IsValid(std::string* why) const;
@@ -139,7 +147,9 @@ struct Trace {
   TraceRows base_ref;              ///< 3: x_r (m), y_r (m), heading_r (rad)
   TraceRows q_ref, qd_ref;         ///< nv: channel references used (wheels: outer loop)
   TraceRows error;                 ///< nv: q_ref - q (true state), rad
-  TraceRows tau_cmd, tau_applied;  ///< nv: commanded and saturated torque, N m
+  /// nv: commanded torque, and the torque the joints receive at t_k (saturated; after the
+  /// actuator chain), N m
+  TraceRows tau_cmd, tau_applied;
   TraceRows sliding;               ///< nv: s (sliding-mode controllers), else 0
   TraceRows compensation;          ///< nv: RBF f_hat or NDOBC d_hat, N m
   std::vector<double> base_speed, base_speed_ref;  ///< m/s (true forward speed, reference)

@@ -1,0 +1,99 @@
+// What sits between the controller and the rigid body: the actuator chain from a torque command
+// to the torque the joint receives, and the sensor chain from the true state to the
+// measurement. The same for every controller (the rollout applies them, docs/plant.md).
+//
+// Actuator chain, per channel c, at control step k (period T) and plant substep dt:
+//   c_k  = clamp(command_k, +-torque limit)                        (saturation of the drive)
+//   r_k  = r_{k-1} + clamp(c_k - r_{k-1}, +-rate_limit T)          (torque-rate limit; r_0 = c_0)
+//   u_k  = r_{k-d}                                                 (transport delay of d periods;
+//                                                                   u_k = r_0 for k < d)
+//   tau' = (u_k - tau) / time_constant  over [t_k, t_k+1), exact:  tau <- u + (tau - u) e^(-dt/Ta)
+//          after each plant substep (the substep itself sees tau held, zero-order hold at dt);
+//          tau(0) = u_0, time_constant 0: tau = u_k at once.
+// Before t = 0 the loop is taken to have held its first command (no start-up transient of the
+// chain itself). Ideal settings (no lag, no delay, no rate limit) pass c_k through unchanged.
+//
+// Sensor chain per channel group: angles quantised to the encoder resolution 2 pi / counts
+// (q <- res round(q / res)), then the measurement of step k - d reaches the controller at step k
+// (the first measurement before that), then Gaussian noise (SensorNoise), then the shared
+// velocity filter (tuner::SimulationSettings::velocity_filter_hz).
+//
+// Thread safety: the specs are values; an ActuatorChain belongs to one rollout.
+#pragma once
+
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "plant/model.hpp"
+
+namespace plant {
+
+/// One channel group's drive.
+struct ActuatorSpec {
+  double time_constant = 0.0;  ///< s, first-order lag of the delivered torque (0: none), >= 0
+  int delay = 0;               ///< control periods of transport delay, >= 0
+  /// N m/s, largest |dr/dt| of the (saturated) command; +inf: none. > 0.
+  double rate_limit = std::numeric_limits<double>::infinity();
+  bool ideal() const { return time_constant == 0.0 && delay == 0 && !(rate_limit < kInf); }
+  /// Names the field and the rule ("time_constant: must be finite and >= 0, got -1").
+  bool IsValid(std::string* why) const;
+  static constexpr double kInf = std::numeric_limits<double>::infinity();
+};
+
+/// Actuators of the wheel channels and of the arm joints.
+struct Actuation {
+  ActuatorSpec wheels{}, joints{};
+  bool ideal() const { return wheels.ideal() && joints.ideal(); }
+  bool IsValid(std::string* why) const;  ///< "wheels.delay: ..."
+};
+
+/// One channel group's sensors (its noise is SensorNoise).
+struct SensorSpec {
+  int delay = 0;                     ///< control periods of measurement delay, >= 0
+  double counts_per_revolution = 0;  ///< encoder counts per revolution of the angle (0: exact)
+  bool ideal() const { return delay == 0 && counts_per_revolution == 0.0; }
+  bool IsValid(std::string* why) const;
+  /// Angle resolution 2 pi / counts_per_revolution, rad (0 when exact).
+  double resolution() const;
+};
+
+/// Sensors of the wheel channels (wheel angles and rates) and of the arm joints. The base pose
+/// (x, y, heading) comes with the wheels' delay (odometry) and is not quantised.
+struct Sensing {
+  SensorSpec wheels{}, joints{};
+  bool ideal() const { return wheels.ideal() && joints.ideal(); }
+  bool IsValid(std::string* why) const;
+};
+
+/// q <- resolution * round(q / resolution) for the wheel and arm angles (base pose untouched).
+void quantise_angles(const Model& model, const Sensing& sensing, VecQ& q);
+
+/// The actuator chain of every channel of one rollout (file comment). Allocates only in its
+/// constructor.
+class ActuatorChain {
+ public:
+  ActuatorChain(const Model& model, const Actuation& actuation, double control_period,
+                double dt);
+  /// Control step k (k = 0, 1, ... in order): takes the controller's command (nv).
+  void command(const VecV& tau_cmd);
+  /// After one plant substep of dt: advances the lag.
+  void advance_substep();
+  /// The torque the joints receive now (nv), before the plant's own saturation.
+  const VecV& delivered() const { return delivered_; }
+  bool ideal() const { return ideal_; }
+
+ private:
+  const Model& model_;
+  bool ideal_;
+  double T_;
+  std::vector<double> decay_;         // e^(-dt/Ta) per channel (0: no lag)
+  std::vector<double> rate_step_;     // rate_limit T per channel
+  std::vector<int> delay_;            // per channel
+  int depth_ = 1;                     // ring buffer length (max delay + 1)
+  std::vector<double> ring_;          // depth_ x nv, rate-limited commands
+  int k_ = 0;                         // commands taken
+  VecV limited_, target_, delivered_;  // r_k, u_k, tau
+};
+
+}  // namespace plant
