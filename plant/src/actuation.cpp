@@ -93,7 +93,9 @@ void ActuatorChain::command(const VecV& tau_cmd) {
   for (int c = 0; c < nv; ++c) {
     const double sat = std::clamp(tau_cmd(c), -lim(c), lim(c));
     const double step = rate_step_[static_cast<size_t>(c)];
-    limited_(c) = k_ == 0 ? sat : limited_(c) + std::clamp(sat - limited_(c), -step, step);
+    limited_(c) = k_ == 0 || !(step < ActuatorSpec::kInf)
+                      ? sat
+                      : limited_(c) + std::clamp(sat - limited_(c), -step, step);
     // Ring buffer of the rate-limited commands: slot k mod depth holds r_k; before k = d the
     // chain delivers r_0 (as if the loop had held it).
     const size_t slot = static_cast<size_t>((k_ % depth_) * nv + c);

@@ -40,10 +40,24 @@ BaseReference BaseReference::seed_run(double speed) {
   return r;
 }
 
+double BaseReference::start_speed() const {
+  switch (kind) {
+    case Kind::kHold:
+      return 0.0;
+    case Kind::kFigureEight:
+      return std::sqrt(2.0) * speed;  // |P'(0)| = A W sqrt(cos^2 0 + cos^2 0)
+    case Kind::kStraight:
+    case Kind::kCircle:
+      break;
+  }
+  return speed;
+}
+
 double BaseReference::ramp_time() const {
-  if (start_profile == Start::kStep || kind == Kind::kHold || !(speed > 0.0)) return 0.0;
+  const double v = start_speed();
+  if (start_profile == Start::kStep || !(v > 0.0)) return 0.0;
   // tau' = 3u^2 - 2u^3 gives a peak acceleration 1.5 v / T and a peak jerk 6 v / T^2.
-  return std::max(1.5 * speed / max_acceleration, std::sqrt(6.0 * speed / max_jerk));
+  return std::max(1.5 * v / max_acceleration, std::sqrt(6.0 * v / max_jerk));
 }
 
 bool BaseReference::IsValid(std::string* why) const {

@@ -131,14 +131,19 @@ std::string verdict_section(const json& run) {
     for (const auto& t : terms)
       list += (list.empty() ? "" : ", ") + t.value("metric", std::string()) + " (weight " +
               text(t.value("weight", json())) + ")";
+    std::string pens;
+    for (const auto& p : d.value("penalties", json::array()))
+      pens += (pens.empty() ? "" : ", ") + p.value("name", std::string()) + " (threshold " +
+              text(p.value("threshold", json())) + ", weight " + text(p.value("weight", json())) +
+              ")";
     b += "<h3>Objective</h3>\n<p>Terms: " + svg::escape(list) + ". " +
          (ref.empty() ? std::string("Raw weighted sum (no normalisation).")
                       : "Each term is divided by the reference controller <b>" +
                             svg::escape(ref) +
                             "</b>'s value on the same scenario (at least the term's floor), "
-                            "the sum by the sum of the weights; the saturation and reversal "
-                            "penalties are added.") +
-         "</p>\n";
+                            "the sum by the sum of the weights.") +
+         " Hinge penalties: " + svg::escape(pens.empty() ? std::string("none") : pens) +
+         ".</p>\n";
     std::vector<std::vector<std::string>> rows;
     for (const auto& sc : d.value("scenarios", json::array()))
       for (const auto& t : sc.value("reference_terms", json::array())) {

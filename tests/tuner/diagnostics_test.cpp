@@ -121,6 +121,10 @@ TEST(Diagnostics, EveryRunCarriesThemAndTheDefaultsAreScoredWithTheFinalDraws) {
   double agg = 0.0;
   ev.score(ev.params_for(ev.initial_point()), p.scenarios, 1, kFinalScoreBatch, &agg);
   EXPECT_EQ(d.default_tuning_cost, agg);
+  // The reference controller is scored with the same final draws as the tuned gains.
+  double ref_agg = 0.0;
+  const auto ref_scores = ev.score_reference(p.scenarios, 1, kFinalScoreBatch, &ref_agg);
+  EXPECT_EQ(d.reference_tuning_cost, ref_agg);
   ASSERT_EQ(d.scenarios.size(), 2 * p.scenarios.size());
   for (size_t k = 0; k < d.scenarios.size(); ++k) {
     const auto& sc = d.scenarios[k];
@@ -129,7 +133,7 @@ TEST(Diagnostics, EveryRunCarriesThemAndTheDefaultsAreScoredWithTheFinalDraws) {
     ASSERT_EQ(sc.reference_terms.size(), p.objective.terms.size());
     for (size_t i = 0; i < p.objective.terms.size(); ++i)
       EXPECT_EQ(sc.reference_terms[i].reference, ev.reference_values()[k][i]);
-    EXPECT_EQ(sc.reference_cost, ev.reference_costs()[k]);
+    EXPECT_EQ(sc.reference_cost, ref_scores[k % p.scenarios.size()].cost);
   }
   EXPECT_EQ(d.reference_controller, "pid");
   EXPECT_EQ(r.to_json()["diagnostics"]["parameters"].size(), r.tuned_names.size());

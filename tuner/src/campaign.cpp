@@ -262,16 +262,16 @@ RunResult run_tuning(Evaluator& ev, const OptimizerSpec& spec, std::uint64_t see
       res.best_params = ev.fit_rbf(res.best_params, &res.rbf_fit);
     // Final scores use the draws of a batch index no optimizer batch uses.
     const std::uint64_t final_batch = kFinalScoreBatch;
-    std::vector<Trace> traces, held_traces;
+    std::vector<std::vector<ChannelDiagnostics>> channels, held;
     res.tuning = ev.score(res.best_params, pb.scenarios, run_index, final_batch, &res.tuning_cost,
-                          &traces);
+                          &channels);
     res.validation_cost = std::numeric_limits<double>::quiet_NaN();
     if (!pb.validation.empty())
       res.validation = ev.score(res.best_params, pb.validation, run_index, final_batch,
-                                &res.validation_cost, &held_traces);
-    for (Trace& t : held_traces) traces.push_back(std::move(t));
+                                &res.validation_cost, &held);
+    channels.insert(channels.end(), held.begin(), held.end());
     res.diagnostics =
-        diagnose(ev, res.best_x, res.tuning, res.validation, traces, run_index, final_batch);
+        diagnose(ev, res.best_x, res.tuning, res.validation, channels, run_index, final_batch);
   }
   res.stats = run_stats;
   return res;

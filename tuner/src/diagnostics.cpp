@@ -104,14 +104,18 @@ void add_flags(Diagnostics* d) {
   auto compare = [&](double tuned, double other, const char* code, const char* who,
                      const char* where) {
     if (!(std::isfinite(tuned) && std::isfinite(other)) || !(tuned >= other)) return;
+    const bool defaults = std::string(code) == "worse_than_defaults";
     flag("warning", code,
          std::string("the tuned gains cost ") + g3(tuned) + " on the " + where +
-             " scenarios, no better than " + who + " (" + g3(other) + ")",
-         "the search did not find better gains than its start: check the tuned parameters and "
-         "bounds, raise the budget, or reconsider the objective's terms");
+             " scenarios, no better than " + who + " (" + g3(other) + ", same draws)",
+         defaults ? "the search did not improve on its start: check the tuned parameters and "
+                    "bounds, raise the budget, or tune on more draws of the noisy scenarios"
+                  : "this controller, as tuned, is no better than the reference one: tune more "
+                    "of its parameters, widen the bounds, or check that the controller suits "
+                    "the scenarios (delays, noise, payload)");
   };
   compare(d->tuning_cost, d->default_tuning_cost, "worse_than_defaults", "the untuned defaults",
-          "tuning");
+          "tuning");  // possible with noise: the search saw other draws than the final scoring
   compare(d->validation_cost, d->default_validation_cost, "worse_than_defaults",
           "the untuned defaults", "held-out");
   compare(d->tuning_cost, d->reference_tuning_cost, "worse_than_reference",
@@ -154,15 +158,17 @@ void add_flags(Diagnostics* d) {
   for (const std::string& m : unexcited) {
     std::string where;
     bool somewhere = false;
-    double ref = 0.0, floor = 0.0;
+    double ref = 0.0, floor = 0.0;  // the largest reference value among them, and its floor
     for (const ScenarioDiagnostics& s : d->scenarios) {
       if (s.held_out) continue;
       bool here = false;
       for (const auto& u : s.not_excited)
         if (u.metric == m) {
           here = true;
-          ref = u.reference;
-          floor = u.floor;
+          if (std::abs(u.reference) >= std::abs(ref)) {
+            ref = u.reference;
+            floor = u.floor;
+          }
         }
       if (here)
         where += (where.empty() ? "\"" : ", \"") + s.scenario + "\"";
@@ -171,7 +177,7 @@ void add_flags(Diagnostics* d) {
     }
     flag(somewhere ? "info" : "warning", "not_excited",
          m + " is not excited on tuning scenario(s) " + where + ": the reference controller's " +
-             "value " + g3(ref) + " is below the floor " + g3(floor) +
+             "value there is at most " + g3(std::abs(ref)) + ", below the floor " + g3(floor) +
              (somewhere ? " there (other tuning scenarios excite it)" : " on every tuning scenario"),
          somewhere ? "nothing to do if that is expected; the term costs its value / floor there"
                    : "the term measures nothing the tuning scenarios provoke: add a scenario that "
@@ -182,7 +188,8 @@ void add_flags(Diagnostics* d) {
 Diagnostics diagnose(Evaluator& ev, const Eigen::VectorXd& x,
                      const std::vector<ScenarioScore>& tuning,
                      const std::vector<ScenarioScore>& validation,
-                     const std::vector<Trace>& traces, std::uint64_t run, std::uint64_t batch,
+                     const std::vector<std::vector<ChannelDiagnostics>>& channels,
+                     std::uint64_t run, std::uint64_t batch,
                      const DiagnosticThresholds& thresholds) {
   const TuningProblem& pb = ev.problem();
   Diagnostics d;
@@ -190,6 +197,11 @@ Diagnostics diagnose(Evaluator& ev, const Eigen::VectorXd& x,
   d.parameters = parameter_positions(ev.bounds(), ev.tuned_names(), x, thresholds);
   if (pb.objective.normalise) d.reference_controller = pb.reference_controller_type;
   for (const ObjectiveTerm& t : pb.objective.terms) d.terms.emplace_back(t.metric, t.weight);
+  for (const auto& [name, h] :
+       {std::pair<const char*, const HingePenalty*>{"saturation", &pb.objective.saturation},
+        {"reversal", &pb.objective.reversal},
+        {"chattering", &pb.objective.chattering}})
+    if (h->weight > 0.0) d.penalties.push_back({name, h->threshold, h->weight});
   const controllers::Params defaults = ev.params_for(ev.initial_point());
   std::vector<ScenarioScore> dt, dv;
   dt = ev.score(defaults, pb.scenarios, run, batch, &d.default_tuning_cost);
@@ -204,20 +216,18 @@ Diagnostics diagnose(Evaluator& ev, const Eigen::VectorXd& x,
   d.validation_cost = aggregate(validation);
   if (std::isfinite(d.validation_cost) && d.tuning_cost > 0.0)
     d.heldout_ratio = d.validation_cost / d.tuning_cost;
-  const std::vector<double>& rc = ev.reference_costs();
+  std::vector<ScenarioScore> rt, rvl;
+  if (pb.objective.normalise) {
+    rt = ev.score_reference(pb.scenarios, run, batch, &d.reference_tuning_cost);
+    if (!pb.validation.empty())
+      rvl = ev.score_reference(pb.validation, run, batch, &d.reference_validation_cost);
+  }
   const std::vector<std::vector<double>>& rv = ev.reference_values();
   const size_t nt = pb.scenarios.size();
-  if (rc.size() == nt + pb.validation.size()) {
-    d.reference_tuning_cost = aggregate_costs(
-        pb.objective, std::span<const double>(rc.data(), nt));
-    if (!pb.validation.empty())
-      d.reference_validation_cost = aggregate_costs(
-          pb.objective, std::span<const double>(rc.data() + nt, pb.validation.size()));
-  }
-  const plant::Model nominal(pb.plant);
   for (int held = 0; held < 2; ++held) {
     const auto& scores = held ? validation : tuning;
     const auto& defs = held ? dv : dt;
+    const auto& refs = held ? rvl : rt;
     for (size_t s = 0; s < scores.size(); ++s) {
       const size_t k = held ? nt + s : s;  // index over tuning then validation
       ScenarioDiagnostics sd;
@@ -227,8 +237,8 @@ Diagnostics diagnose(Evaluator& ev, const Eigen::VectorXd& x,
       sd.stop_reason = to_string(scores[s].result.reason);
       sd.cost = scores[s].cost;
       if (s < defs.size()) sd.default_cost = defs[s].cost;
-      if (k < rc.size()) sd.reference_cost = rc[k];
-      if (k < traces.size()) sd.channels = channel_diagnostics(traces[k], nominal);
+      if (s < refs.size()) sd.reference_cost = refs[s].cost;
+      if (k < channels.size()) sd.channels = channels[k];
       if (k < rv.size())
         for (size_t i = 0; i < pb.objective.terms.size(); ++i) {
           const ScenarioDiagnostics::TermReference tr{
@@ -296,9 +306,14 @@ json Diagnostics::to_json() const {
   json terms_json = json::array();
   for (const auto& [metric, weight] : terms)
     terms_json.push_back({{"metric", metric}, {"weight", weight}});
+  json penalties_json = json::array();
+  for (const Penalty& p : penalties)
+    penalties_json.push_back(
+        {{"name", p.name}, {"threshold", p.threshold}, {"weight", p.weight}});
   return json{{"pass", pass()},
               {"reference_controller", reference_controller},
               {"terms", terms_json},
+              {"penalties", penalties_json},
               {"thresholds",
                {{"bound_margin", thresholds.bound_margin},
                 {"heldout_ratio", thresholds.heldout_ratio},

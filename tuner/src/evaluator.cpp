@@ -159,8 +159,6 @@ Evaluator::Evaluator(const TuningProblem& problem, int threads)
           // A failed or undefined reference value falls back to 1 (the term is then absolute).
           v.push_back(r.completed() && std::isfinite(m) ? m : 1.0);
         }
-        reference_costs_.push_back(
-            scenario_cost(problem.objective, r, v, problem.simulation.duration));
         reference_values_.push_back(v);
       }
     };
@@ -414,26 +412,47 @@ void Evaluator::evaluate(const Eigen::MatrixXd& X, std::uint64_t run, std::uint6
   add_stats(&stats_, batch_stats_);
 }
 
-std::vector<ScenarioScore> Evaluator::score(const controllers::Params& params,
-                                            const std::vector<Scenario>& scenarios,
-                                            std::uint64_t run, std::uint64_t batch,
-                                            double* aggregate, std::vector<Trace>* traces) {
+std::vector<ScenarioScore> Evaluator::score(
+    const controllers::Params& params, const std::vector<Scenario>& scenarios, std::uint64_t run,
+    std::uint64_t batch, double* aggregate,
+    std::vector<std::vector<ChannelDiagnostics>>* channels) {
+  return score_with(*controller_, params, scenarios, run, batch, aggregate, channels);
+}
+
+std::vector<ScenarioScore> Evaluator::score_reference(const std::vector<Scenario>& scenarios,
+                                                      std::uint64_t run, std::uint64_t batch,
+                                                      double* aggregate) {
+  if (!impl_->reference_controller)
+    throw std::logic_error("score_reference: the objective does not normalise (no reference)");
+  return score_with(*impl_->reference_controller, impl_->reference_controller->default_params(),
+                    scenarios, run, batch, aggregate, nullptr);
+}
+
+std::vector<ScenarioScore> Evaluator::score_with(
+    const controllers::Controller& controller, const controllers::Params& params,
+    const std::vector<Scenario>& scenarios, std::uint64_t run, std::uint64_t batch,
+    double* aggregate, std::vector<std::vector<ChannelDiagnostics>>* channels) {
   const TuningProblem& pb = *problem_;
   const bool validation = &scenarios == &pb.validation;
   const auto& plants = validation ? impl_->validation_plants : impl_->true_plants;
   if (&scenarios != &pb.validation && &scenarios != &pb.scenarios)
     throw std::invalid_argument("score: pass problem().scenarios or problem().validation");
   std::vector<ScenarioScore> out(scenarios.size());
-  if (traces) traces->assign(scenarios.size(), Trace{});
+  if (channels) channels->assign(scenarios.size(), {});
   impl_->arena->execute([&] {
     tbb::parallel_for(0, static_cast<int>(scenarios.size()), [&](int s) {
-      const Scenario d = scenario_with_draws(scenarios[static_cast<size_t>(s)], pb.job_seed, run,
-                                             batch, static_cast<size_t>(s));
-      ScenarioScore& sc = out[static_cast<size_t>(s)];
-      sc.scenario = scenarios[static_cast<size_t>(s)].name;
-      sc.result = rollout_prepared(plants[static_cast<size_t>(s)], *controller_, params, d,
-                                   impl_->reference, pb.simulation,
-                                   traces ? &(*traces)[static_cast<size_t>(s)] : nullptr);
+      const auto u = static_cast<size_t>(s);
+      const Scenario d = scenario_with_draws(scenarios[u], pb.job_seed, run, batch, u);
+      ScenarioScore& sc = out[u];
+      sc.scenario = scenarios[u].name;
+      // What rollout_prepared() does without a caller trace, keeping the per-thread metric rows
+      // long enough to read the actuator figures off them.
+      thread_local Trace rows;
+      RolloutRun r(plants[u], controller, params, d, impl_->reference, pb.simulation, rows,
+                   false);
+      r.advance(rollout_samples(pb.simulation));
+      sc.result = r.finish();
+      if (channels) (*channels)[u] = channel_diagnostics(rows, plants[u]);
     });
   });
   std::vector<double> costs;

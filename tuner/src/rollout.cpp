@@ -172,6 +172,9 @@ ReferenceSpec default_reference() {
 
 PreparedReference prepare_reference(const plant::Model& model, const ReferenceSpec& spec,
                                     const SimulationSettings& settings) {
+  std::string why;
+  if (!model.fixed_base() && !spec.base.IsValid(&why))
+    throw std::invalid_argument("ReferenceSpec.base." + why);
   PreparedReference p;
   p.base = spec.base;
   p.arm = spec.arm;
@@ -708,7 +711,8 @@ RolloutResult RolloutRun::finish(bool with_metrics) {
     tr.along_track = std::move(pe.along_track);
     tr.lateral = std::move(pe.lateral);
   }
-  result.metrics = compute_metrics(tr, r.model, r.settings, r.ref.base.ramp_time());
+  result.metrics =
+      compute_metrics(tr, r.model, r.settings, r.mobile ? r.ref.base.ramp_time() : 0.0);
   return result;
 }
 

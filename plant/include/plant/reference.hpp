@@ -43,10 +43,18 @@ struct BaseReference {
   /// rises smoothly from 0 to 1, seed-independent choice documented in docs/jobs.md).
   enum class Start { kRamp, kStep };
   Start start_profile = Start::kRamp;
-  /// m/s^2 and m/s^3: bounds on the ramp's tangential acceleration and jerk (Start::kRamp).
-  /// The ramp lasts ramp_time() = max(1.5 v / a_max, sqrt(6 v / j_max)), v = speed.
+  /// m/s^2 and m/s^3: bounds on the ramp's speed profile (Start::kRamp): it lasts ramp_time()
+  /// = max(1.5 v0 / a_max, sqrt(6 v0 / j_max)), v0 = start_speed(), so that the rate of the
+  /// speed scale times v0 stays within a_max and its second derivative within j_max. On a
+  /// straight path these are the base's acceleration and jerk; a curved path adds its own
+  /// centripetal acceleration v^2 kappa and jerk, which the ramp does not bound (the
+  /// figure-eight's speed also varies along the path).
   double max_acceleration = 1.0;
   double max_jerk = 5.0;
+
+  /// m/s: the full-speed path's speed at its start (speed; sqrt(2) speed for the figure-eight;
+  /// 0 for kHold).
+  double start_speed() const;
 
   /// s: time at which the ramp ends and the reference moves at its cruise speed (0 for kStep,
   /// kHold or speed 0).

@@ -59,8 +59,9 @@ struct ScenarioDiagnostics {
   bool completed = true;
   std::string stop_reason;  ///< "completed" or the reason the rollout stopped
   double cost = 0.0;        ///< the tuned gains' scenario cost
-  double default_cost = std::numeric_limits<double>::quiet_NaN();    ///< untuned defaults
-  double reference_cost = std::numeric_limits<double>::quiet_NaN();  ///< reference controller
+  /// The untuned defaults' and the reference controller's costs, with the same draws.
+  double default_cost = std::numeric_limits<double>::quiet_NaN();
+  double reference_cost = std::numeric_limits<double>::quiet_NaN();
   std::vector<ChannelDiagnostics> channels;
   /// The reference controller's raw value of every objective term on this scenario (in the
   /// metric's unit) and the term's floor: {metric, reference value, floor}.
@@ -94,6 +95,12 @@ struct Diagnostics {
   std::string reference_controller;  ///< type of the normalising controller ("" without)
   /// The objective's terms: {metric, weight}.
   std::vector<std::pair<std::string, double>> terms;
+  /// The objective's active hinge penalties: {name, threshold, weight}.
+  struct Penalty {
+    std::string name;
+    double threshold = 0.0, weight = 0.0;
+  };
+  std::vector<Penalty> penalties;
   std::vector<ParameterPosition> parameters;
   double tuning_cost = std::numeric_limits<double>::quiet_NaN();
   double validation_cost = std::numeric_limits<double>::quiet_NaN();
@@ -121,15 +128,16 @@ void add_flags(Diagnostics* d);
 struct ScenarioScore;
 class Evaluator;
 
-/// The diagnostics of tuned vector x with full parameters `params` (x's values, fitted RBF
-/// weights), from its final scores on the tuning and validation scenarios (run, batch: their
-/// draws), their traces (tuning first, then validation; a trace per score), the evaluator's
-/// reference controller costs, and a scoring of the untuned defaults (Evaluator::
-/// initial_point()) with the same draws, which this function runs.
+/// The diagnostics of tuned vector x from its final scores on the tuning and validation
+/// scenarios (run, batch: their draws) and the actuator figures of those rollouts (`channels`:
+/// tuning first, then validation; Evaluator::score()). This function scores the untuned
+/// defaults (Evaluator::initial_point()) and the reference controller with the same draws, so
+/// the three are compared on the same noise and gusts.
 Diagnostics diagnose(Evaluator& evaluator, const Eigen::VectorXd& x,
                      const std::vector<ScenarioScore>& tuning,
                      const std::vector<ScenarioScore>& validation,
-                     const std::vector<Trace>& traces, std::uint64_t run, std::uint64_t batch,
+                     const std::vector<std::vector<ChannelDiagnostics>>& channels,
+                     std::uint64_t run, std::uint64_t batch,
                      const DiagnosticThresholds& thresholds = {});
 
 }  // namespace tuner

@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "controllers/controller.hpp"
+#include "tuner/diagnostics.hpp"
 #include "tuner/objective.hpp"
 #include "tuner/optimizer.hpp"
 #include "tuner/rbf_fit.hpp"
@@ -169,11 +170,18 @@ class Evaluator {
 
   /// Scores one parameter set on the given scenarios (tuning or validation) with the draws of
   /// (run, batch); returns per-scenario details and the aggregate in *aggregate.
-  /// traces (optional): filled with each scenario's full trace (one per scenario, in order).
+  /// channels (optional): per scenario, the actuator figures of its rollout
+  /// (channel_diagnostics(), from the rollout's own metric rows: no trace is kept).
   std::vector<ScenarioScore> score(const controllers::Params& params,
                                    const std::vector<Scenario>& scenarios, std::uint64_t run,
                                    std::uint64_t batch, double* aggregate,
-                                   std::vector<Trace>* traces = nullptr);
+                                   std::vector<std::vector<ChannelDiagnostics>>* channels = nullptr);
+  /// The same for the reference controller with its default gains (costs under this objective,
+  /// normalised by its own values from the normalisation draws, so 1 per excited term when the
+  /// draws are the same). Throws std::logic_error when the objective does not normalise.
+  std::vector<ScenarioScore> score_reference(const std::vector<Scenario>& scenarios,
+                                             std::uint64_t run, std::uint64_t batch,
+                                             double* aggregate);
 
   /// Fits the RBF output weights of `params` by least squares from a rollout on the first
   /// tuning scenario (inputs: the network inputs; targets: the torque residual of the nominal
@@ -187,14 +195,16 @@ class Evaluator {
   /// the Evaluator's life, so differences of it are not).
   const EvaluationStats& last_batch_stats() const { return batch_stats_; }
   /// Reference controller values r_i,s (per scenario: one per term; the tuning scenarios, then
-  /// the validation ones), empty when not normalising.
+  /// the validation ones; from the normalisation's own draws), empty when not normalising.
   const std::vector<std::vector<double>>& reference_values() const { return reference_values_; }
-  /// The reference controller's scenario costs under this objective (tuning scenarios, then
-  /// validation ones; its rollouts use the normalisation's draws), empty when not normalising.
-  const std::vector<double>& reference_costs() const { return reference_costs_; }
 
  private:
   struct Impl;
+  std::vector<ScenarioScore> score_with(const controllers::Controller& controller,
+                                        const controllers::Params& params,
+                                        const std::vector<Scenario>& scenarios, std::uint64_t run,
+                                        std::uint64_t batch, double* aggregate,
+                                        std::vector<std::vector<ChannelDiagnostics>>* channels);
   const TuningProblem* problem_;
   std::unique_ptr<controllers::Controller> controller_;
   Bounds bounds_;
@@ -203,7 +213,6 @@ class Evaluator {
   controllers::Params base_;
   int threads_requested_ = 0, threads_used_ = 1;
   std::vector<std::vector<double>> reference_values_;
-  std::vector<double> reference_costs_;
   EvaluationStats stats_{}, batch_stats_{};
   std::shared_ptr<PairExecutor> executor_;
   std::unique_ptr<Impl> impl_;

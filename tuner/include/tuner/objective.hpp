@@ -91,13 +91,14 @@ double hinge_penalty(const HingePenalty& penalty, double value);
 /// family floor F of ObjectiveSpec::floors scaled to the metric's unit for a run of `duration`
 /// T seconds, as the value of a constant error F over the whole run: F for RMSE, peak and band
 /// metrics; F T for IAE; F^2 T for ISE; F T^2 / 2 for ITAE; F^2 T for effort; F (per second)
-/// for chattering. Throws std::invalid_argument for an unknown metric.
+/// for chattering. For metrics summed over channels (joint IAE/ISE/ITAE, effort, chattering)
+/// this is the floor of one channel. Throws std::invalid_argument for an unknown metric.
 double term_floor(const ObjectiveSpec& objective, std::size_t term, double duration);
 
 /// Normalised weighted sum of the terms plus the hinge penalties (formula in the file comment)
 /// for metric values `m`; `reference` as for scenario_cost(). lower_bound = false: the exact
-/// value, NaN if a term is not finite. lower_bound = true: terms whose value is not > 0 (or
-/// NaN) are left out, as pruning's lower bounds do (tuner/pruning.hpp).
+/// value, NaN if a term is not finite. lower_bound = true: a value that is not > 0 (or NaN: no
+/// bound) is taken as 0, so it counts at its floor when normalising (tuner/pruning.hpp).
 double objective_value(const ObjectiveSpec& objective, const Metrics& m,
                        std::span<const double> reference, double duration, bool lower_bound);
 

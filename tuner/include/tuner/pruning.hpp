@@ -14,7 +14,9 @@
 // fixed final duration, reversals counted so far over the fixed final sample count), or is
 // not bounded at all (step-response figures, post-transient peaks, steady-state bands:
 // bound 0). A rollout may still fail later, which costs at least
-// the failure penalty P, so a scenario's bound is min(P, sum_i w_i lb_i / r_i + hinges(lb)).
+// the failure penalty P, so a scenario's bound is min(P, objective_value(lb)): the objective
+// of the lower bounds, with their floors and the division by sum_i w_i, which is a lower bound
+// because every term (max(lb, f) / d) and hinge is non-decreasing in its metric.
 // Worst-case and CVaR aggregates are >= the mean, so the mean of the scenario bounds bounds
 // all three aggregations. The result is a pure function of the candidate's own rollouts:
 // bit-identical for any thread count, and the tuned result equals an unpruned run (tested).

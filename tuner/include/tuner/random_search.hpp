@@ -4,7 +4,8 @@
 // (seed, run_index, k) and mapped to the real box with from_unit (so log-scaled dimensions are
 // sampled log-uniformly). The sequence of candidates therefore does not depend on batch_size.
 // With an initial point (the controller's defaults, as every optimizer of a job gets), candidate
-// 0 is that point instead, so the search never ends worse than the defaults it started from.
+// 0 is that point instead, so the search never ends worse than the defaults it started from
+// (under the draws it evaluated them with).
 // One iteration = one batch of batch_size candidates (the last one truncated to the budget).
 #pragma once
 
