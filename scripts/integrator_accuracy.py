@@ -78,9 +78,10 @@ def main():
                   " ".join(f"{m:>11s}" for m in METRICS))
             for v in variants:
                 m, h, d = simulate(args.tuner, job, v, sc, work)
-                arm = [n for n in h if n.startswith("q") and n[1:].isdigit()]
+                arm = [n for n in h if n.startswith("q") and n.endswith("_rad")
+                       and n[1:-4].isdigit()]
                 dq = max_deviation(h, d, ref, arm)
-                dxy = max_deviation(h, d, ref, ["x", "y"])
+                dxy = max_deviation(h, d, ref, ["x_m", "y_m"])
                 rel = []
                 for k in METRICS:
                     r = ref_m.get(k)

@@ -35,7 +35,7 @@ constexpr ExperimentMetricInfo kMetrics[] = {
 };
 
 const std::vector<std::string> kTopFields = {
-    "experiment", "title",          "paper",         "description",     "seeds",
+    "$schema",    "experiment",     "title",         "paper",           "description",   "seeds",
     "base_job",   "feedback_error", "steady_window", "settle_fraction", "variants",
     "cells",      "claims",         "plots",         "choices"};
 

@@ -852,6 +852,13 @@ const json& schema_json() {
 
 std::vector<JobIssue> validate(const json& job, const std::string& /*file*/) {
   Issues out;
+  // An experiment file of `tuner experiment` is not a job: say so instead of listing its
+  // fields as unknown.
+  if (job.is_object() && job.contains("base_job") && job.contains("variants")) {
+    out.add("", "this is an experiment file (it has base_job and variants), not a job: run it "
+                "with `tuner experiment FILE`; `tuner validate` checks job files");
+    return out.take();
+  }
   schema_issues(job, &out);
   if (!job.is_object()) return out.take();
 

@@ -79,8 +79,9 @@ for np in 2 4; do
   f=$(folder_of "$tmp/np$np.json")
   python3 -c 'import json,sys; r=json.load(open(sys.argv[1])); assert r["provenance"]["processes"] == int(sys.argv[2])' "$f/result.json" $np
   same_results "$ref" "$f"
-  # Rank 0 alone writes: one run folder.
-  test "$(ls "$tmp/np$np/mpi_tiny" | wc -l)" -eq 1
+  # Rank 0 alone writes: one run folder (and the latest link to it).
+  test "$(ls -d "$tmp/np$np/mpi_tiny"/[0-9]*/ | wc -l)" -eq 1
+  test "$(ls "$tmp/np$np/mpi_tiny" | wc -l)" -eq 2 -a -L "$tmp/np$np/mpi_tiny/latest"
   echo "np $np: identical to 1 process"
 done
 # Two threads per rank on 2 ranks, RBF fitted for every evaluation.
@@ -103,7 +104,7 @@ pids+=("$launcher")
 # The batch of the run in progress in a checkpoint (compact JSON: "batch":N), 0 if none yet.
 batch_of() { { grep -o '"batch":[0-9]*' "$1" 2>/dev/null || echo '"batch":0'; } | head -n 1 | cut -d: -f2; }
 for _ in $(seq 1 1200); do
-  cp=$(ls "$tmp"/dead/mpi_tiny/*/checkpoint.json 2>/dev/null || true)
+  cp=$(ls "$tmp"/dead/mpi_tiny/[0-9]*/checkpoint.json 2>/dev/null || true)
   [ -n "$cp" ] && [ "$(batch_of "$cp")" -ge 3 ] && break
   sleep 0.02
 done
@@ -122,7 +123,7 @@ set -e
 test "$code" -ne 0 || { echo "job exited 0 after a rank died"; exit 1; }
 grep -q "terminated by the MPI launcher" "$tmp/dead.log" || { cat "$tmp/dead.log"; exit 1; }
 grep -q -- "--resume" "$tmp/dead.log"
-folder=$(ls -d "$tmp"/dead/mpi_tiny/*/)
+folder=$(ls -d "$tmp"/dead/mpi_tiny/[0-9]*/)
 test ! -e "$folder/result.json"
 echo "rank 1 killed: exit $code, checkpoint at batch $(batch_of "$folder/checkpoint.json")"
 "${MPIRUN[@]}" -np 2 "$TUNER" run "$JOB" "${BUDGET[@]}" --threads 1 --out "$tmp/dead" \

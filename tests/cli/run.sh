@@ -31,6 +31,21 @@ grep -q "<svg" "$folder/report.html"
 "$TUNER" export "$folder" --format header | grep -q "static const double"
 "$TUNER" export "$folder" --format json | python3 -c 'import json,sys; g=json.load(sys.stdin); assert g["controller_type"] == "fosmc", g.keys()'
 "$TUNER" compare "$(dirname "$folder")" --json | python3 -c 'import json,sys; json.load(sys.stdin)'
+# runs/<job>/latest links to the newest run folder; compare counts that run once.
+test -L "$tmp/runs/quickstart/latest"
+test "$(readlink "$tmp/runs/quickstart/latest")" = "$(basename "$folder")"
+"$TUNER" compare "$tmp/runs/quickstart" "$folder" --json |
+  python3 -c 'import json,sys; c=json.load(sys.stdin); n=sum(g["runs"] for g in c["optimizers"]); assert n == 1, c'
+# The trace CSV names its units.
+"$TUNER" simulate "$SRC/jobs/examples/quickstart.json" --gains "$folder/gains.json" --trace "$tmp/trace.csv" > /dev/null
+head -n 1 "$tmp/trace.csv" | grep -q '^time_s,x_m,y_m,phi_rad,.*,cmd_tau_R_Nm,.*,tau_3_Nm,lateral_error_m,ee_error_m$'
+# tuner validate names an experiment file and points to tuner experiment.
+set +e
+"$TUNER" validate "$SRC/jobs/paper/ablation.json" 2> "$tmp/exp.err"
+code=$?
+set -e
+test "$code" -eq 2 && grep -q 'run it with `tuner experiment FILE`' "$tmp/exp.err"
+test "$(wc -l < "$tmp/exp.err")" -eq 1
 
 # 2. Thread count does not change a number.
 "$TUNER" run "$SRC/jobs/examples/quickstart.json" --budget 60 --threads 1 --out "$tmp/t1" --json > "$tmp/t1.json" 2>/dev/null
@@ -45,7 +60,7 @@ r1=$(best_values "$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1
 "$TUNER" run "$SRC/jobs/examples/quickstart.json" --budget 150 --threads 2 --out "$tmp/int" > "$tmp/int.out" 2> "$tmp/int.log" &
 pid=$!
 for _ in $(seq 1 200); do
-  ls "$tmp"/int/quickstart/*/checkpoint.json >/dev/null 2>&1 && break
+  ls "$tmp"/int/quickstart/[0-9]*/checkpoint.json >/dev/null 2>&1 && break
   sleep 0.05
 done
 kill -INT "$pid"
@@ -53,7 +68,7 @@ set +e
 wait "$pid"
 code=$?
 set -e
-folder=$(ls -d "$tmp"/int/quickstart/*/)
+folder=$(ls -d "$tmp"/int/quickstart/[0-9]*/)
 if [ "$code" -eq 130 ]; then
   grep -q -- "--resume" "$tmp/int.log"
   test ! -e "$folder/result.json"

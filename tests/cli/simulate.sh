@@ -9,7 +9,7 @@ trap 'rm -rf "$tmp"' EXIT
 
 "$TUNER" simulate "$SRC/tests/cli/open_loop.json" --trace "$tmp/trace.csv" --json > "$tmp/out.json"
 grep -q '"finite": true' "$tmp/out.json"
-head -n 1 "$tmp/trace.csv" | grep -qx 'time,x,y,phi,theta_R,theta_L,q1,q2,q3,theta_R_dot,theta_L_dot,q1_dot,q2_dot,q3_dot,tau_R,tau_L,tau_1,tau_2,tau_3'
+head -n 1 "$tmp/trace.csv" | grep -qx 'time_s,x_m,y_m,phi_rad,theta_R_rad,theta_L_rad,q1_rad,q2_rad,q3_rad,theta_R_dot_rad_s,theta_L_dot_rad_s,q1_dot_rad_s,q2_dot_rad_s,q3_dot_rad_s,tau_R_Nm,tau_L_Nm,tau_1_Nm,tau_2_Nm,tau_3_Nm'
 test "$(wc -l < "$tmp/trace.csv")" -eq 2002
 
 cat > "$tmp/bad.json" <<'JSON'

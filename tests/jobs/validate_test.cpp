@@ -45,6 +45,15 @@ TEST(JobValidate, EmptyJobIsValid) {
   EXPECT_TRUE(jobs::validate(json::object()).empty());
 }
 
+TEST(JobValidate, ASchemaKeyIsAcceptedAndAnExperimentFileIsNamedAsSuch) {
+  EXPECT_TRUE(jobs::validate(json{{"$schema", "./job.schema.json"}, {"name", "x"}}).empty());
+  const auto issues = jobs::validate(
+      json{{"experiment", "e"}, {"base_job", json::object()}, {"variants", json::array()}});
+  ASSERT_EQ(issues.size(), 1u);  // one hint, not a list of unknown fields
+  EXPECT_EQ(issues[0].pointer, "");
+  EXPECT_NE(issues[0].message.find("tuner experiment"), std::string::npos) << issues[0].message;
+}
+
 TEST(JobValidate, BadJobCatalogueYieldsTheExpectedIssue) {
   const fs::path dir = kSource / "tests/jobs/bad";
   const json manifest = json::parse(read_text(dir / "expected.json"));

@@ -41,4 +41,23 @@ void write_file_atomically(const std::string& path, const std::string& content) 
   results::write_file_atomically(path, content);
 }
 
+std::vector<std::string> q_columns(const plant::Model& model) {
+  std::vector<std::string> out;
+  for (size_t i = 0; i < model.q_names().size(); ++i)
+    out.push_back(model.q_names()[i] + (!model.fixed_base() && i < 2 ? "_m" : "_rad"));
+  return out;
+}
+
+std::vector<std::string> v_columns(const plant::Model& model) {
+  std::vector<std::string> out;
+  for (const auto& n : model.v_names()) out.push_back(n + "_rad_s");
+  return out;
+}
+
+std::vector<std::string> tau_columns(const plant::Model& model) {
+  std::vector<std::string> out;
+  for (const auto& n : model.tau_names()) out.push_back(n + "_Nm");
+  return out;
+}
+
 }  // namespace tuner_cli

@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+#include "plant/model.hpp"
 
 namespace tuner_cli {
 
@@ -49,6 +50,13 @@ int run_simulate(const SimulateOptions& options);
 /// A ROS 2 node name from a job name: characters outside [A-Za-z0-9_] become '_', and a
 /// leading digit gets a '_' prefix ("optimizer-comparison" -> "optimizer_comparison").
 std::string ros_node_name(const std::string& job_name);
+
+/// Trace CSV column names with their unit as a suffix (docs/results.md, Trace CSV): the
+/// coordinates (x_m, y_m, phi_rad, theta_R_rad, q1_rad, ...), the velocities
+/// (theta_R_dot_rad_s, ...) and the torques (tau_R_Nm, ...) of `model`.
+std::vector<std::string> q_columns(const plant::Model& model);
+std::vector<std::string> v_columns(const plant::Model& model);
+std::vector<std::string> tau_columns(const plant::Model& model);
 
 /// `tuner compare RUN...`: per optimizer over seeds, pairwise Mann-Whitney U, anytime curves.
 int run_compare(const std::vector<std::string>& runs, double target, bool json_output,

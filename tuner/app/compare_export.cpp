@@ -1,4 +1,5 @@
 // `tuner compare` and `tuner export`: read run folders, print tables / gain files.
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <iostream>
@@ -14,16 +15,27 @@ namespace tuner_cli {
 int run_compare(const std::vector<std::string>& runs, double target, bool json_output,
                 const std::string& html_path) {
   std::vector<std::pair<std::string, nlohmann::json>> records;
+  std::vector<std::filesystem::path> seen;  // canonical folders: runs/<job>/latest is a link
+  auto first_time = [&](const std::filesystem::path& p) {
+    std::error_code ec;
+    const auto c = std::filesystem::weakly_canonical(p, ec);
+    if (std::find(seen.begin(), seen.end(), c) != seen.end()) return false;
+    seen.push_back(c);
+    return true;
+  };
   for (const auto& r : runs) {
     if (!std::filesystem::exists(r))
       throw InputError(r, {{"", "no such run folder or result.json"}});
     // A job folder (runs/<job>) holds several run folders: take each.
     const std::filesystem::path p(r);
     if (std::filesystem::is_directory(p) && !std::filesystem::exists(p / "result.json")) {
+      std::vector<std::filesystem::path> folders;
       for (const auto& e : std::filesystem::directory_iterator(p))
-        if (std::filesystem::exists(e.path() / "result.json"))
-          records.emplace_back(e.path().string(), results::load_campaign(e.path()));
-    } else {
+        if (std::filesystem::exists(e.path() / "result.json")) folders.push_back(e.path());
+      std::sort(folders.begin(), folders.end());  // a fixed order, the link after its target
+      for (const auto& f : folders)
+        if (first_time(f)) records.emplace_back(f.string(), results::load_campaign(f));
+    } else if (first_time(std::filesystem::is_directory(p) ? p : p.parent_path())) {
       records.emplace_back(r, results::load_campaign(p));
     }
   }

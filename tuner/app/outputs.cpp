@@ -24,6 +24,16 @@ fs::path make_run_folder(const std::string& runs_dir, const std::string& job_nam
   fs::create_directories(runs_dir);
   fs::path folder = results::make_run_folder(runs_dir, job_name, results::default_run_id());
   fs::create_directories(folder);
+  // runs/<job>/latest -> the newest run folder: a relative symlink made under a temporary name
+  // and renamed over the old one (atomic). Best effort: a file system without symlinks, or a
+  // real folder named "latest", leaves it alone.
+  std::error_code ec;
+  const fs::path link = folder.parent_path() / "latest";
+  const fs::path tmp = folder.parent_path() / (".latest.tmp-" + folder.filename().string());
+  fs::create_directory_symlink(folder.filename(), tmp, ec);
+  if (!ec && (!fs::exists(fs::symlink_status(link)) || fs::is_symlink(fs::symlink_status(link))))
+    fs::rename(tmp, link, ec);
+  fs::remove(tmp, ec);
   return folder;
 }
 

@@ -150,10 +150,10 @@ int run_simulate_open_loop(const std::string& job_path, const std::string& trace
   csv << std::setprecision(17);
   const bool trace = !trace_path.empty();
   if (trace) {
-    csv << "time";
-    for (const auto& n : model.q_names()) csv << ',' << n;
-    for (const auto& n : model.v_names()) csv << ',' << n;
-    for (const auto& n : model.tau_names()) csv << ',' << n;
+    csv << "time_s";
+    for (const auto& n : q_columns(model)) csv << ',' << n;
+    for (const auto& n : v_columns(model)) csv << ',' << n;
+    for (const auto& n : tau_columns(model)) csv << ',' << n;
     csv << '\n';
   }
   auto row = [&] {

@@ -74,14 +74,14 @@ int run_simulate_closed_loop(const SimulateOptions& o, const json& given) {
       tuner::rollout(nominal, *controller, params, drawn, pb.reference, pb.simulation, &trace);
   if (!o.trace_path.empty()) {
     std::ostringstream csv;
-    csv << std::setprecision(17) << "time";
-    for (const auto& n : nominal.q_names()) csv << ',' << n;
-    for (const auto& n : nominal.v_names()) csv << ',' << n;
-    csv << ",x_ref,y_ref,heading_ref";
-    for (const auto& n : nominal.v_names()) csv << ",error_" << n.substr(0, n.size() - 4);
-    for (const auto& n : nominal.tau_names()) csv << ",cmd_" << n;
-    for (const auto& n : nominal.tau_names()) csv << ',' << n;
-    csv << ",lateral_error,ee_error\n";
+    csv << std::setprecision(17) << "time_s";
+    for (const auto& n : q_columns(nominal)) csv << ',' << n;
+    for (const auto& n : v_columns(nominal)) csv << ',' << n;
+    csv << ",x_ref_m,y_ref_m,heading_ref_rad";
+    for (const auto& n : nominal.v_names()) csv << ",error_" << n.substr(0, n.size() - 4) << "_rad";
+    for (const auto& n : tau_columns(nominal)) csv << ",cmd_" << n;
+    for (const auto& n : tau_columns(nominal)) csv << ',' << n;
+    csv << ",lateral_error_m,ee_error_m\n";
     for (int k = 0; k < trace.samples; ++k) {
       csv << trace.t[static_cast<size_t>(k)];
       for (int i = 0; i < trace.nq; ++i) csv << ',' << trace.q(i, k);
