@@ -4,7 +4,9 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <tuple>
 
+#include "plant/model_json.hpp"
 #include "results/export.hpp"
 #include "results/html.hpp"
 #include "results/number_format.hpp"
@@ -41,47 +43,123 @@ std::string channel_name(const json& record, int c) {
   return "channel " + std::to_string(c + 1);
 }
 
+// Channels [c0, c1) of a trace row block in one plot; `limits` (per channel, empty = none):
+// dashed +-limit lines in each channel's colour.
 std::string channel_plot(const json& record, const tuner::Trace& t, const tuner::TraceRows& m,
-                         const std::string& title, const std::string& ylabel) {
+                         int c0, int c1, const std::string& title, const std::string& ylabel,
+                         const std::vector<double>& limits = {}) {
   svg::Plot p;
   p.title = title;
   p.x.label = "time (s)";
   p.y.label = ylabel;
   p.width = 540;
   const std::vector<double> time(t.t.begin(), t.t.begin() + t.samples);
-  const int rows = std::min(static_cast<int>(m.rows()), t.nv);
-  for (int c = 0; c < rows; ++c)
-    p.lines.push_back({channel_name(record, c), time, row_of(t, m, c)});
+  c1 = std::min({c1, static_cast<int>(m.rows()), t.nv});
+  if (time.empty() || c0 >= c1) return "";
+  for (int c = c0; c < c1; ++c) {
+    const std::string colour = svg::palette()[static_cast<size_t>(c - c0) % svg::palette().size()];
+    p.lines.push_back({channel_name(record, c), time, row_of(t, m, c), colour});
+    const double L = c < static_cast<int>(limits.size()) ? limits[static_cast<size_t>(c)] : NAN;
+    if (std::isfinite(L)) {
+      const std::vector<double> ends = {time.front(), time.back()};
+      p.lines.push_back({c == c0 ? "torque limits (dashed)" : "", ends, {L, L}, colour, true, 1.0});
+      p.lines.push_back({"", ends, {-L, -L}, colour, true, 1.0});
+    }
+  }
   return svg::render(p);
+}
+
+// Torque limit of every channel from the record's resolved plant (empty if unavailable).
+std::vector<double> torque_limits(const json& record) {
+  try {
+    const json::json_pointer ptr("/job_resolved/plant");
+    if (!record.contains(ptr)) return {};
+    std::vector<plant::ModelIssue> issues;
+    const plant::ModelDescription d = plant::description_from_json(record[ptr], "", &issues);
+    if (!issues.empty()) return {};
+    const plant::Model m(d);
+    return {m.torque_limits().data(), m.torque_limits().data() + m.nv()};
+  } catch (const std::exception&) {
+    return {};
+  }
+}
+
+// Display group (with its rank in the table) and unit of a rollout metric
+// (tuner::Metrics::to_map() names, docs/metrics.md).
+struct MetricGroup {
+  int rank;
+  std::string group, unit;
+};
+
+MetricGroup metric_group(const std::string& n) {
+  auto starts = [&](const char* p) { return n.rfind(p, 0) == 0; };
+  auto ends = [&](const char* x) {
+    const std::string e(x);
+    return n.size() >= e.size() && n.compare(n.size() - e.size(), e.size(), e) == 0;
+  };
+  const std::string e = starts("joint_") || n == "wheel_rmse" ? "rad" : "m";
+  std::string unit = ends("_iae")    ? e + " s"
+                     : ends("_ise")  ? e + "^2 s"
+                     : ends("_itae") ? e + " s^2"
+                                     : e;
+  if (starts("joint_")) return {1, "arm joints", unit};
+  if (starts("ee_")) return {2, "end effector", unit};
+  if (n == "wheel_rmse" || starts("base_") || starts("lateral_") || starts("along_track_"))
+    return {3, "base", unit};
+  if (n == "rise_time" || n == "settling_time") return {4, "step response", "s"};
+  if (n == "overshoot_percent") return {4, "step response", "%"};
+  if (n == "duration") return {6, "run", "s"};
+  unit = n == "effort"        ? "N^2 m^2 s"
+         : n == "peak_torque" ? "N m"
+         : n == "chattering"  ? "N m/s"
+                              : "-";
+  return {5, "actuators", unit};
 }
 
 std::string metrics_tables(const json& run, const char* key, const std::string& caption) {
   const json scores = run.value(key, json::array());
   if (scores.empty()) return "<p class=\"note\">No " + svg::escape(caption) + " scenarios.</p>\n";
-  std::vector<std::string> headers = {"metric"};
+  // The objective's terms, marked in the table (from the run's diagnostics).
+  std::map<std::string, double> terms;
+  const json d = run.value("diagnostics", json());
+  if (d.is_object())
+    for (const auto& t : d.value("terms", json::array()))
+      terms[t.value("metric", std::string())] = t.value("weight", 0.0);
+  std::vector<std::string> headers = {"group", "metric", "unit"};
   for (const auto& s : scores) headers.push_back(s.value("scenario", std::string("?")));
   std::vector<std::vector<std::string>> rows;
-  auto add = [&](const std::string& name, auto get) {
-    std::vector<std::string> r = {name};
+  auto add = [&](const std::string& group, const std::string& name, const std::string& unit,
+                 auto get) {
+    std::vector<std::string> r = {group, name, unit};
     for (const auto& s : scores) r.push_back(get(s));
     rows.push_back(r);
   };
-  add("cost", [](const json& s) { return text(s.value("cost", json())); });
-  add("completed", [](const json& s) { return s.value("completed", false) ? "yes" : "no"; });
-  add("stop reason", [](const json& s) { return text(s.value("stop_reason", json())); });
-  add("controller fallbacks",
+  add("result", "cost", "-", [](const json& s) { return text(s.value("cost", json())); });
+  add("result", "completed", "",
+      [](const json& s) { return s.value("completed", false) ? "yes" : "no"; });
+  add("result", "stop reason", "",
+      [](const json& s) { return text(s.value("stop_reason", json())); });
+  add("result", "controller fallbacks", "steps",
       [](const json& s) { return text(s.value("controller_fallbacks", json())); });
-  std::vector<std::string> names;
+  // Metrics by group, the objective's terms first within their group, each with its unit.
+  std::vector<std::tuple<int, int, std::string>> names;  // group rank, 0 = term, name
   for (const auto& s : scores) {
     const json metrics = s.value("metrics", json::object());
-    for (const auto& [k, v] : metrics.items())
-      if (std::find(names.begin(), names.end(), k) == names.end()) names.push_back(k);
+    for (const auto& [k, v] : metrics.items()) {
+      const auto entry = std::make_tuple(metric_group(k).rank, terms.count(k) ? 0 : 1, k);
+      if (std::find(names.begin(), names.end(), entry) == names.end()) names.push_back(entry);
+    }
   }
-  for (const auto& n : names)
-    add(n, [&](const json& s) {
+  std::sort(names.begin(), names.end());
+  for (const auto& [rank, not_term, n] : names) {
+    const MetricGroup g = metric_group(n);
+    const std::string label =
+        not_term ? n : n + " (objective term, weight " + human(terms[n], 3) + ")";
+    add(g.group, label, g.unit, [&](const json& s) {
       const json m = s.value("metrics", json::object());
       return m.contains(n) ? text(m[n]) : std::string("-");
     });
+  }
   return "<h3>" + svg::escape(caption) + "</h3>\n" + html_table(headers, rows);
 }
 
@@ -288,6 +366,7 @@ std::string render_report_html(const json& record, const ReportInputs& in) {
 
   // Tracking, errors, torques.
   std::string tracking, errors, torques;
+  const std::vector<double> limits = torque_limits(record);
   for (const auto& st : in.traces) {
     if (!st.trace || st.trace->samples < 1) continue;
     const tuner::Trace& t = *st.trace;
@@ -318,8 +397,16 @@ std::string render_report_html(const json& record, const ReportInputs& in) {
       e.lines.push_back({"base lateral", time, head(t.lateral, t.samples), svg::palette()[2]});
     plots += svg::render(e);
     tracking += "<h3>" + svg::escape(name) + "</h3>\n<div class=\"plots\">" + plots + "</div>\n";
-    errors += channel_plot(record, t, t.error, "Channel errors q_ref - q: " + name, "error (rad)");
-    torques += channel_plot(record, t, t.tau_applied, "Applied torques: " + name, "torque (N m)");
+    // One panel per channel group (wheels, arm joints): each with its own scale.
+    const int w = mobile ? 2 : 0;
+    errors += channel_plot(record, t, t.error, 0, w, "Wheel errors q_ref - q: " + name,
+                           "error (rad)");
+    errors += channel_plot(record, t, t.error, w, t.nv, "Joint errors q_ref - q: " + name,
+                           "error (rad)");
+    torques += channel_plot(record, t, t.tau_applied, 0, w, "Wheel torques: " + name,
+                            "torque (N m)", limits);
+    torques += channel_plot(record, t, t.tau_applied, w, t.nv, "Joint torques: " + name,
+                            "torque (N m)", limits);
   }
   const std::string none = "<p class=\"note\">No trace of the best gains was recorded.</p>\n";
   b += "<section id=\"tracking\"><h2>Tracking of the best gains</h2>\n" +

@@ -19,16 +19,29 @@ std::string px(double v) {
   return buf;
 }
 
-std::string tick_label(double v, bool log) {
-  if (log) {
-    const double e = std::round(std::log10(v));
-    const double m = v / std::pow(10.0, e);
-    if (e >= -2 && e <= 3) return human(v, 3);
-    if (std::abs(m - 1) > 1e-9) return human(v, 2);
-    return "1e" + std::to_string(static_cast<int>(e));
+// Exponent and mantissa of a positive tick value (m in [1, 10)).
+int exponent_of(double v) {
+  return static_cast<int>(std::floor(std::log10(v) + 1e-9));
+}
+
+/// The labels of one axis's ticks, in one style per axis: on a log axis plain numbers when
+/// every tick lies in [0.01, 1000], else all as "1e-3", "2e-3" (mantissa e exponent).
+std::vector<std::string> tick_labels(const std::vector<double>& ticks, bool log) {
+  std::vector<std::string> out;
+  bool plain = true;
+  for (double v : ticks) plain = plain && exponent_of(v) >= -2 && exponent_of(v) <= 3;
+  for (double v : ticks) {
+    if (!log) {
+      out.push_back(std::abs(v) < 1e-12 ? "0" : human(v, 4));
+    } else if (plain) {
+      out.push_back(human(v, 3));
+    } else {
+      const int e = exponent_of(v);
+      const double m = v / std::pow(10.0, e);
+      out.push_back(human(m, 2) + "e" + std::to_string(e));
+    }
   }
-  if (std::abs(v) < 1e-12) return "0";
-  return human(v, 4);
+  return out;
 }
 
 struct Scale {
@@ -60,6 +73,12 @@ void finish_range(const Axis& axis, Scale* s, double lo, double hi) {
     const double pad = s->log ? 0.5 : std::max(std::abs(hi) * 0.1, 1e-9);
     lo -= pad;
     hi += pad;
+  }
+  if (!axis.min && !axis.max && s->log) {
+    // Pad to whole decades, so the extreme values sit inside labelled ticks.
+    lo = std::floor(lo + 1e-9);
+    hi = std::ceil(hi - 1e-9);
+    if (hi <= lo) hi = lo + 1;
   }
   if (!axis.min && !axis.max && !s->log) {
     // Snap to the outer ticks so lines do not touch the frame.
@@ -286,18 +305,24 @@ std::string render(const Plot& plot) {
          px(y) + "\"/>\n";
   }
   s += "</g>\n<g fill=\"#333333\">\n";
-  for (double v : xt) {
-    const double x = sx.map(v);
-    if (x < sx.p0 - 0.5 || x > sx.p1 + 0.5) continue;
-    s += "<text x=\"" + px(x) + "\" y=\"" + px(sy.p0 + 14) + "\" text-anchor=\"middle\">" +
-         escape(tick_label(v, sx.log)) + "</text>\n";
-  }
-  for (double v : yt) {
-    const double y = sy.map(v);
-    if (y > sy.p0 + 0.5 || y < sy.p1 - 0.5) continue;
-    s += "<text x=\"" + px(sx.p0 - 5) + "\" y=\"" + px(y + 4) + "\" text-anchor=\"end\">" +
-         escape(tick_label(v, sy.log)) + "</text>\n";
-  }
+  // Only the ticks inside the frame, labelled in one style per axis.
+  auto inside = [](const std::vector<double>& t, const Scale& sc, bool vertical) {
+    std::vector<double> in;
+    for (double v : t) {
+      const double p = sc.map(v);
+      if (vertical ? !(p > sc.p0 + 0.5 || p < sc.p1 - 0.5) : !(p < sc.p0 - 0.5 || p > sc.p1 + 0.5))
+        in.push_back(v);
+    }
+    return in;
+  };
+  const std::vector<double> xin = inside(xt, sx, false), yin = inside(yt, sy, true);
+  const std::vector<std::string> xl = tick_labels(xin, sx.log), yl = tick_labels(yin, sy.log);
+  for (std::size_t i = 0; i < xin.size(); ++i)
+    s += "<text x=\"" + px(sx.map(xin[i])) + "\" y=\"" + px(sy.p0 + 14) +
+         "\" text-anchor=\"middle\">" + escape(xl[i]) + "</text>\n";
+  for (std::size_t i = 0; i < yin.size(); ++i)
+    s += "<text x=\"" + px(sx.p0 - 5) + "\" y=\"" + px(sy.map(yin[i]) + 4) +
+         "\" text-anchor=\"end\">" + escape(yl[i]) + "</text>\n";
   s += "</g>\n";
   if (!plot.x.label.empty())
     s += "<text x=\"" + px(0.5 * (sx.p0 + sx.p1)) + "\" y=\"" + px(sy.p0 + 30) +

@@ -9,6 +9,7 @@
 #include <filesystem>
 
 #include "results/files.hpp"
+#include "plant/model_json.hpp"
 #include "test_support.hpp"
 #include "tuner/diagnostics.hpp"
 
@@ -81,7 +82,9 @@ TEST(Report, VerdictComesFirstWithTheWarningsAndWhereEachGainSits) {
 }
 
 TEST(Report, EverySectionWellFormedAndFinite) {
-  const nlohmann::json record = test::synthetic_record();
+  nlohmann::json record = test::synthetic_record();
+  // The resolved plant gives the torque plots their limit lines.
+  record["job_resolved"]["plant"] = plant::description_to_json(plant::default_description());
   const tuner::Trace trace = synthetic_trace();
   ReportInputs in;
   in.run_folder = "runs/fosmc-circle/20250314T092653Z-1-0";
@@ -97,10 +100,17 @@ TEST(Report, EverySectionWellFormedAndFinite) {
   EXPECT_EQ(html.find("https://"), std::string::npos);
   EXPECT_EQ(html.find("<script"), std::string::npos);
   EXPECT_EQ(html.find("<link"), std::string::npos);
-  // 1 convergence + per trace: path, ee error, errors, torques.
+  // 1 convergence + per trace: path, ee error, and the errors and torques of the wheels and of
+  // the arm joints in panels of their own.
   size_t svgs = 0;
   for (size_t i = 0; (i = html.find("<svg", i)) != std::string::npos; ++i) ++svgs;
-  EXPECT_EQ(svgs, 1u + 2u * 4u);
+  EXPECT_EQ(svgs, 1u + 2u * 6u);
+  EXPECT_NE(html.find("Wheel torques: nominal"), std::string::npos);
+  EXPECT_NE(html.find("torque limits (dashed)"), std::string::npos);
+  EXPECT_NE(html.find("Joint errors q_ref - q: payload (held out)"), std::string::npos);
+  // Metric tables: grouped, with units.
+  EXPECT_NE(html.find("<td>arm joints</td><td>joint_rmse</td><td>rad</td>"), std::string::npos);
+  EXPECT_NE(html.find("<td>actuators</td><td>chattering</td><td>N m/s</td>"), std::string::npos);
   EXPECT_NE(html.find("1/s^(2-alpha)"), std::string::npos) << "gain units";
   EXPECT_NE(html.find("0123456789abcdef"), std::string::npos) << "provenance";
   EXPECT_NE(html.find("Held-out scenarios"), std::string::npos);

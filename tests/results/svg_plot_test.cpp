@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -67,6 +68,41 @@ TEST(Render, WellFormedAndFiniteWithBadData) {
   const std::string f = render(flat);
   EXPECT_EQ(test::check_markup(f), "");
   EXPECT_TRUE(test::attributes_finite(f));
+}
+
+}  // namespace
+}  // namespace results::svg
+
+namespace results::svg {
+namespace {
+
+// The <text> labels of a rendered plot, in order.
+std::vector<std::string> texts(const std::string& svg) {
+  std::vector<std::string> out;
+  for (size_t i = 0; (i = svg.find("<text", i)) != std::string::npos; ++i) {
+    const size_t b = svg.find('>', i) + 1, e = svg.find("</text>", b);
+    out.push_back(svg.substr(b, e - b));
+  }
+  return out;
+}
+
+TEST(Render, LogAxesArePaddedToWholeDecadesWithOneLabelStyle) {
+  Plot p;
+  p.y.log = true;
+  p.lines.push_back({"cost", {0, 1, 2, 3}, {3e-2, 4e-3, 6e-4, 2.5e-4}});
+  const std::vector<std::string> t = texts(render(p));
+  // Data 2.5e-4 .. 3e-2: the axis runs from 1e-4 to 1e-1, every decade labelled alike.
+  for (const char* want : {"1e-4", "1e-3", "1e-2", "1e-1"})
+    EXPECT_NE(std::find(t.begin(), t.end(), want), t.end()) << want;
+  for (const char* mixed : {"0.01", "0.1", "0.001"})
+    EXPECT_EQ(std::find(t.begin(), t.end(), mixed), t.end()) << mixed;
+  // Within [0.01, 1000] plain numbers.
+  Plot q;
+  q.y.log = true;
+  q.lines.push_back({"cost", {0, 1}, {0.3, 40}});
+  const std::vector<std::string> u = texts(render(q));
+  for (const char* want : {"0.1", "1", "10", "100"})
+    EXPECT_NE(std::find(u.begin(), u.end(), want), u.end()) << want;
 }
 
 }  // namespace
