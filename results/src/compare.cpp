@@ -6,6 +6,7 @@
 #include <limits>
 #include <map>
 #include <stdexcept>
+#include <tuple>
 
 #include "results/html.hpp"
 #include "results/number_format.hpp"
@@ -60,13 +61,61 @@ std::string p_text(double p) {
   return buf;
 }
 
+// A table cell for a number: "n/a" for an undefined one.
+std::string cell(double v, int digits = 6) {
+  return std::isnan(v) ? std::string("n/a") : human(v, digits);
+}
+
 }  // namespace
+
+std::string a12_magnitude(double a12) {
+  const double d = std::abs(a12 - 0.5);
+  if (d < 0.06) return "negligible";
+  if (d < 0.14) return "small";
+  if (d < 0.21) return "medium";
+  return "large";
+}
+
+std::vector<double> holm_adjust(const std::vector<double>& p) {
+  const size_t m = p.size();
+  std::vector<size_t> order(m);
+  for (size_t i = 0; i < m; ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return p[a] < p[b]; });
+  std::vector<double> out(m);
+  double running = 0.0;
+  for (size_t r = 0; r < m; ++r) {
+    running = std::max(running, std::min(1.0, static_cast<double>(m - r) * p[order[r]]));
+    out[order[r]] = running;
+  }
+  return out;
+}
 
 Comparison compare_records(const std::vector<std::pair<std::string, json>>& records,
                            const CompareOptions& options) {
   Comparison cmp;
   std::string controller_type, controller_source;
   double penalty = std::numeric_limits<double>::infinity();
+  // Records of different jobs or budgets are not comparable without saying so.
+  auto job_of = [](const json& record) {
+    const json::json_pointer h("/provenance/job_hash"), b("/job_resolved/budget/evaluations"),
+        n("/job_resolved/name");
+    return std::make_tuple(record.contains(h) ? record[h].get<std::string>() : std::string(),
+                           record.contains(b) ? record[b].dump() : std::string(),
+                           record.contains(n) ? record[n].get<std::string>() : std::string("?"));
+  };
+  bool mixed = false;
+  for (const auto& [label, record] : records) {
+    const auto [h0, b0, n0] = job_of(records.front().second);
+    const auto [h, b, n] = job_of(record);
+    if (h == h0 && b == b0) continue;
+    mixed = true;
+    if (!options.allow_mixed)
+      throw std::invalid_argument(
+          "compare: " + label + " comes from job '" + n + "' (hash " + h + ", budget " + b +
+          ") but " + records.front().first + " from job '" + n0 + "' (hash " + h0 +
+          ", budget " + b0 + "): compare runs of one job, or pass --allow-mixed to group "
+          "them per job");
+  }
   for (const auto& [label, record] : records) {
     cmp.sources.push_back(label);
     const json::json_pointer type_ptr("/controller/type");
@@ -86,6 +135,7 @@ Comparison compare_records(const std::vector<std::pair<std::string, json>>& reco
       ComparedRun run;
       run.source = label;
       run.optimizer = r.value("optimizer", std::string("?"));
+      if (mixed) run.optimizer += " [" + std::get<2>(job_of(record)) + "]";
       run.seed = r.value("seed", std::uint64_t{0});
       const json s = r.value("summary", json::object());
       const double tuning = record_number(r.value("tuning_cost", json()));
@@ -146,9 +196,15 @@ Comparison compare_records(const std::vector<std::pair<std::string, json>>& reco
     cmp.optimizers.push_back(std::move(st));
   }
   for (size_t i = 0; i < labels.size(); ++i)
-    for (size_t j = i + 1; j < labels.size(); ++j)
-      cmp.tests.push_back(
-          {labels[i], labels[j], mann_whitney_u(costs[labels[i]], costs[labels[j]])});
+    for (size_t j = i + 1; j < labels.size(); ++j) {
+      PairwiseTest t{labels[i], labels[j], mann_whitney_u(costs[labels[i]], costs[labels[j]])};
+      t.a12 = t.test.u / static_cast<double>(costs[labels[i]].size() * costs[labels[j]].size());
+      cmp.tests.push_back(t);
+    }
+  std::vector<double> p;
+  for (const auto& t : cmp.tests) p.push_back(t.test.p_value);
+  const std::vector<double> adjusted = holm_adjust(p);
+  for (size_t k = 0; k < cmp.tests.size(); ++k) cmp.tests[k].p_holm = adjusted[k];
   return cmp;
 }
 
@@ -158,20 +214,25 @@ std::string comparison_table(const Comparison& c) {
                     human(c.target_cost) + "; failure penalty " + human(c.failure_penalty) + "\n\n";
   std::vector<std::vector<std::string>> rows;
   for (const auto& s : c.optimizers)
-    rows.push_back({s.optimizer, std::to_string(s.runs), human(s.median), human(s.iqr),
-                    human(s.best), human(s.worst), std::to_string(s.failures),
+    rows.push_back({s.optimizer, std::to_string(s.runs), cell(s.median), cell(s.iqr),
+                    cell(s.best), cell(s.worst), std::to_string(s.failures),
                     std::to_string(s.reached) + "/" + std::to_string(s.runs),
-                    human(s.evaluations_to_target, 6), human(s.wall_time_to_target_s, 3)});
+                    cell(s.evaluations_to_target), cell(s.wall_time_to_target_s, 3)});
   out += table({"optimizer", "runs", "median", "IQR", "best", "worst", "failures", "reached",
                 "evals@target", "wall@target s"},
                rows);
+  bool unreached = false;
+  for (const auto& s : c.optimizers) unreached = unreached || s.reached == 0;
+  if (unreached) out += "n/a @target: no run of that optimizer reached the target cost\n";
   if (!c.tests.empty()) {
-    out += "\nMann-Whitney U (two-sided, final cost):\n";
+    out += "\nMann-Whitney U (two-sided, final cost), Vargha-Delaney A12, Holm-adjusted p:\n";
     std::vector<std::vector<std::string>> t;
     for (const auto& p : c.tests)
       t.push_back({p.a + " vs " + p.b, human(p.test.u, 6), p_text(p.test.p_value),
+                   p_text(p.p_holm), human(p.a12, 3) + " " + a12_magnitude(p.a12),
                    p.test.exact ? "exact" : "normal"});
-    out += table({"pair", "U", "p", "method"}, t);
+    out += table({"pair", "U", "p", "p (Holm)", "A12", "method"}, t);
+    out += "A12 = P(first has the higher final cost); < 0.5: the first tends to end lower.\n";
   }
   return out;
 }
@@ -210,7 +271,10 @@ json comparison_json(const Comparison& c) {
                      {"u", p.test.u},
                      {"p_value", num(p.test.p_value)},
                      {"method", p.test.exact ? "exact" : "normal"},
-                     {"z", p.test.z}});
+                     {"z", p.test.z},
+                     {"a12", num(p.a12)},
+                     {"a12_magnitude", a12_magnitude(p.a12)},
+                     {"p_holm", num(p.p_holm)}});
   json runs = json::array();
   for (const auto& r : c.runs)
     runs.push_back({{"source", r.source},
@@ -236,23 +300,38 @@ std::string comparison_html(const Comparison& c) {
   body += "<section id=\"anytime\"><h2>Anytime curves</h2>\n";
   std::vector<std::pair<std::string, AnytimeCurve>> curves;
   for (const auto& s : c.optimizers) curves.emplace_back(s.optimizer, s.anytime);
-  body += anytime_plot(curves, "Best cost vs evaluations (median over runs, min-max band)");
+  body += anytime_plot(curves, curves.size() <= 2
+                                   ? "Best cost vs evaluations (median over runs, min-max band)"
+                                   : "Best cost vs evaluations (median over runs)");
   body += "</section>\n<section id=\"statistics\"><h2>Final cost per optimizer</h2>\n";
+  std::vector<std::pair<std::string, std::vector<double>>> groups;
+  for (const auto& s : c.optimizers) {
+    std::vector<double> v;
+    for (const auto& r : c.runs)
+      if (r.optimizer == s.optimizer) v.push_back(r.final_cost);
+    groups.emplace_back(s.optimizer, v);
+  }
+  body += box_plot(groups, "Final cost per optimizer (box: quartiles, whiskers: min-max, dots: runs)",
+                   "final cost");
   std::vector<std::vector<std::string>> rows;
   for (const auto& s : c.optimizers)
-    rows.push_back({s.optimizer, std::to_string(s.runs), human(s.median), human(s.q1), human(s.q3),
-                    human(s.best), human(s.worst), std::to_string(s.failures),
-                    std::to_string(s.reached), human(s.evaluations_to_target, 6),
-                    human(s.wall_time_to_target_s, 3)});
+    rows.push_back({s.optimizer, std::to_string(s.runs), cell(s.median), cell(s.q1), cell(s.q3),
+                    cell(s.best), cell(s.worst), std::to_string(s.failures),
+                    std::to_string(s.reached),
+                    s.reached ? cell(s.evaluations_to_target) : "n/a (not reached)",
+                    s.reached ? cell(s.wall_time_to_target_s, 3) : "n/a (not reached)"});
   body += html_table({"optimizer", "runs", "median", "Q1", "Q3", "best", "worst", "failures",
                       "reached target", "evaluations to target", "wall time to target (s)"},
                      rows);
   body += "</section>\n<section id=\"tests\"><h2>Mann-Whitney U tests</h2>\n";
   std::vector<std::vector<std::string>> t;
   for (const auto& p : c.tests)
-    t.push_back({p.a, p.b, human(p.test.u, 6), p_text(p.test.p_value),
+    t.push_back({p.a, p.b, human(p.test.u, 6), p_text(p.test.p_value), p_text(p.p_holm),
+                 human(p.a12, 3) + " (" + a12_magnitude(p.a12) + ")",
                  p.test.exact ? "exact" : "normal approx."});
-  body += html_table({"A", "B", "U (A)", "p (two-sided)", "method"}, t);
+  body += html_table({"A", "B", "U (A)", "p (two-sided)", "p (Holm, all pairs)",
+                      "A12 = P(A ends higher)", "method"},
+                     t);
   body += "</section>\n";
   return html_page("Optimizer comparison", body);
 }

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdlib>
 
+#include "results/stats.hpp"
 #include "results/svg_plot.hpp"
 
 namespace results {
@@ -69,7 +70,42 @@ std::string anytime_plot(const std::vector<std::pair<std::string, AnytimeCurve>>
     const auto& [label, c] = curves[i];
     const std::string colour = svg::palette()[i % svg::palette().size()];
     p.lines.push_back({label + " (median)", c.evaluations, c.median, colour, false, 2.0});
-    p.bands.push_back({"", c.evaluations, c.min, c.max, colour, 0.15});
+    if (curves.size() <= 2) p.bands.push_back({"", c.evaluations, c.min, c.max, colour, 0.15});
+  }
+  return svg::render(p);
+}
+
+std::string box_plot(const std::vector<std::pair<std::string, std::vector<double>>>& groups,
+                     const std::string& title, const std::string& ylabel, int width,
+                     int height) {
+  svg::Plot p;
+  p.title = title;
+  p.width = width;
+  p.height = height;
+  p.y.label = ylabel;
+  p.y.log = true;
+  p.x.min = 0.4;
+  p.x.max = static_cast<double>(groups.size()) + 0.6;
+  for (const auto& [name, v] : groups)
+    for (double x : v)
+      if (std::isfinite(x) && x <= 0) p.y.log = false;
+  for (size_t i = 0; i < groups.size(); ++i) {
+    std::vector<double> v;
+    for (double x : groups[i].second)
+      if (std::isfinite(x)) v.push_back(x);
+    const double c = static_cast<double>(i + 1);
+    p.x.categories.emplace_back(c, groups[i].first);
+    if (v.empty()) continue;
+    std::sort(v.begin(), v.end());
+    const std::string colour = svg::palette()[i % svg::palette().size()];
+    const double q1 = quantile(v, 0.25), q2 = median(v), q3 = quantile(v, 0.75);
+    const double w = 0.25;
+    p.lines.push_back({"", {c, c}, {v.front(), q1}, colour, false, 1.2});  // whiskers
+    p.lines.push_back({"", {c, c}, {q3, v.back()}, colour, false, 1.2});
+    p.lines.push_back(
+        {"", {c - w, c + w, c + w, c - w, c - w}, {q1, q1, q3, q3, q1}, colour, false, 1.6});
+    p.lines.push_back({"", {c - w, c + w}, {q2, q2}, colour, false, 3.0});  // median
+    for (double x : v) p.lines.push_back({"", {c - 0.04, c + 0.04}, {x, x}, "#444444", false, 1.0});
   }
   return svg::render(p);
 }

@@ -285,6 +285,10 @@ std::string render(const Plot& plot) {
          "font-weight=\"bold\">" + escape(plot.title) + "</text>\n";
   // Grid and ticks.
   auto xt = sx.log ? log_ticks(std::pow(10, sx.lo), std::pow(10, sx.hi)) : nice_ticks(sx.lo, sx.hi);
+  if (!plot.x.categories.empty()) {
+    xt.clear();
+    for (const auto& c : plot.x.categories) xt.push_back(c.first);
+  }
   auto yt = sy.log ? log_ticks(std::pow(10, sy.lo), std::pow(10, sy.hi)) : nice_ticks(sy.lo, sy.hi);
   if (sy.log && yt.size() < 2) {  // less than a decade: linear ticks on the log axis
     yt.clear();
@@ -315,8 +319,16 @@ std::string render(const Plot& plot) {
     }
     return in;
   };
-  const std::vector<double> xin = inside(xt, sx, false), yin = inside(yt, sy, true);
-  const std::vector<std::string> xl = tick_labels(xin, sx.log), yl = tick_labels(yin, sy.log);
+  std::vector<double> xin = inside(xt, sx, false), yin = inside(yt, sy, true);
+  std::vector<std::string> xl = tick_labels(xin, sx.log), yl = tick_labels(yin, sy.log);
+  if (!plot.x.categories.empty()) {
+    xin.clear();
+    xl.clear();
+    for (const auto& [x, name] : plot.x.categories) {
+      xin.push_back(x);
+      xl.push_back(name);
+    }
+  }
   for (std::size_t i = 0; i < xin.size(); ++i)
     s += "<text x=\"" + px(sx.map(xin[i])) + "\" y=\"" + px(sy.p0 + 14) +
          "\" text-anchor=\"middle\">" + escape(xl[i]) + "</text>\n";

@@ -43,6 +43,10 @@ TEST(Compare, StatisticsPerOptimizerAcrossRecords) {
   // U(pso) = pairs pso > random: 150 beats all 4 -> 4.
   EXPECT_DOUBLE_EQ(c.tests[0].test.u, 4.0);
   EXPECT_TRUE(c.tests[0].test.exact);
+  // A12 = U / (4 * 4); one pair: Holm leaves p as it is.
+  EXPECT_DOUBLE_EQ(c.tests[0].a12, 0.25);
+  EXPECT_EQ(a12_magnitude(c.tests[0].a12), "large");
+  EXPECT_EQ(c.tests[0].p_holm, c.tests[0].test.p_value);
 
   const std::string table = comparison_table(c);
   EXPECT_NE(table.find("optimizer"), std::string::npos);
@@ -55,6 +59,46 @@ TEST(Compare, StatisticsPerOptimizerAcrossRecords) {
   EXPECT_TRUE(test::attributes_finite(html));
   EXPECT_NE(html.find("id=\"anytime\""), std::string::npos);
   EXPECT_NE(html.find("<svg"), std::string::npos);
+  EXPECT_NE(html.find("Final cost per optimizer (box"), std::string::npos);
+  EXPECT_EQ(html.find(">nan<"), std::string::npos);
+  EXPECT_EQ(table.find("nan"), std::string::npos) << table;
+}
+
+TEST(Compare, HolmAndVarghaDelaneyClosedForms) {
+  // Sorted 0.01, 0.03, 0.04 (m = 3): 3 x 0.01, max(0.03, 2 x 0.03), max(0.06, 1 x 0.04).
+  EXPECT_EQ(holm_adjust({0.01, 0.04, 0.03}), (std::vector<double>{0.03, 0.06, 0.06}));
+  EXPECT_EQ(holm_adjust({0.5, 0.9}), (std::vector<double>{1.0, 1.0}));
+  EXPECT_EQ(a12_magnitude(0.5), "negligible");
+  EXPECT_EQ(a12_magnitude(0.40), "small");
+  EXPECT_EQ(a12_magnitude(0.68), "medium");
+  EXPECT_EQ(a12_magnitude(0.95), "large");
+}
+
+TEST(Compare, RunsOfDifferentJobsAreRefusedUnlessAllowedAndThenGroupedPerJob) {
+  const json a = test::synthetic_record();
+  json b = a;
+  b["provenance"]["job_hash"] = "fedcba9876543210";
+  b["job_resolved"]["name"] = "other-job";
+  try {
+    compare_records({{"runs/a", a}, {"runs/b", b}});
+    FAIL() << "mixed jobs were compared";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("--allow-mixed"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("other-job"), std::string::npos) << e.what();
+  }
+  CompareOptions o;
+  o.allow_mixed = true;
+  const Comparison c = compare_records({{"runs/a", a}, {"runs/b", b}}, o);
+  ASSERT_EQ(c.optimizers.size(), 4u);
+  EXPECT_EQ(c.optimizers[0].optimizer, "pso [fosmc-circle]");
+  EXPECT_EQ(c.optimizers[2].optimizer, "pso [other-job]");
+  EXPECT_EQ(c.tests.size(), 6u);
+  // Six pairs: every Holm-adjusted p is at least the raw one.
+  for (const auto& t : c.tests) EXPECT_GE(t.p_holm, t.test.p_value);
+  // Another budget is another problem too.
+  json d = a;
+  d["job_resolved"]["budget"] = {{"evaluations", 900}};
+  EXPECT_THROW(compare_records({{"runs/a", a}, {"runs/d", d}}), std::invalid_argument);
 }
 
 TEST(Compare, OptionsAndErrors) {

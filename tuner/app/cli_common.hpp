@@ -60,7 +60,7 @@ std::vector<std::string> tau_columns(const plant::Model& model);
 
 /// `tuner compare RUN...`: per optimizer over seeds, pairwise Mann-Whitney U, anytime curves.
 int run_compare(const std::vector<std::string>& runs, double target, bool json_output,
-                const std::string& html_path);
+                const std::string& html_path, bool allow_mixed = false);
 /// `tuner export RUN --format F`: the gain file on stdout.
 int run_export(const std::string& run, const std::string& format, const std::string& optimizer,
                std::optional<std::uint64_t> seed);

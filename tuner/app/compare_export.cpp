@@ -13,7 +13,7 @@
 namespace tuner_cli {
 
 int run_compare(const std::vector<std::string>& runs, double target, bool json_output,
-                const std::string& html_path) {
+                const std::string& html_path, bool allow_mixed) {
   std::vector<std::pair<std::string, nlohmann::json>> records;
   std::vector<std::filesystem::path> seen;  // canonical folders: runs/<job>/latest is a link
   auto first_time = [&](const std::filesystem::path& p) {
@@ -43,6 +43,7 @@ int run_compare(const std::vector<std::string>& runs, double target, bool json_o
     throw InputError(runs.front(), {{"", "no finished run (result.json) found"}});
   results::CompareOptions opt;
   if (std::isfinite(target)) opt.target_cost = target;
+  opt.allow_mixed = allow_mixed;
   const results::Comparison c = results::compare_records(records, opt);
   if (json_output)
     std::cout << results::comparison_json(c).dump(2) << "\n";

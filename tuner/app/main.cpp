@@ -79,12 +79,15 @@ int main(int argc, char** argv) {
   std::string compare_html;
   bool compare_json = false;
   double compare_target = NAN;
+  bool compare_mixed = false;
   CLI::App* cmp = app.add_subcommand(
       "compare", "Compare optimizer runs across seeds (tables, Mann-Whitney U, anytime curves)");
   cmp->add_option("runs", compare_runs, "Run folders or result.json files")->required();
   cmp->add_option("--target", compare_target,
                   "Target cost for evaluations / time to reach (default: median final cost)");
   cmp->add_flag("--json", compare_json, "Print JSON on stdout");
+  cmp->add_flag("--allow-mixed", compare_mixed,
+                "Compare runs of different jobs or budgets, grouped per job");
   cmp->add_option("--html", compare_html, "Also write an HTML comparison to this file");
 
   std::string export_run, export_format = "json", export_optimizer;
@@ -151,7 +154,8 @@ int main(int argc, char** argv) {
       return tuner_cli::run_serve(serve);
     }
     if (cmp->parsed())
-      return tuner_cli::run_compare(compare_runs, compare_target, compare_json, compare_html);
+      return tuner_cli::run_compare(compare_runs, compare_target, compare_json, compare_html,
+                                    compare_mixed);
     if (exp->parsed())
       return tuner_cli::run_export(export_run, export_format, export_optimizer, export_seed);
     if (val->parsed()) return jobs::validate_files(validate_files, std::cerr);

@@ -23,6 +23,9 @@ struct CompareOptions {
   /// Runs with final cost >= this (or non-finite) count as failures; default: the records'
   /// failure penalty (record_failure_penalty; the smallest if the records differ).
   std::optional<double> failure_penalty;
+  /// Records of different jobs (provenance.job_hash) or budgets are refused unless this is
+  /// set; then every optimizer label is grouped per job as "<optimizer> [<job name>]".
+  bool allow_mixed = false;
 };
 
 /// One run as compared. final_cost = the run's tuning_cost (best gains re-scored on the
@@ -53,7 +56,20 @@ struct OptimizerStats {
 struct PairwiseTest {
   std::string a, b;        ///< optimizer labels
   MannWhitneyResult test;  ///< on the final costs; U is a's
+  /// Vargha-Delaney A12 = U / (n_a n_b): the probability that a run of a ends with a higher
+  /// (worse) final cost than a run of b, ties counting half; 0.5 = no difference.
+  double a12 = 0.5;
+  /// Holm-Bonferroni adjusted p-value over every pair of the comparison (step-down).
+  double p_holm = 1.0;
 };
+
+/// "negligible" | "small" | "medium" | "large" by |A12 - 0.5| against 0.06, 0.14, 0.21
+/// (Vargha and Delaney 2000: A12 = 0.56, 0.64, 0.71).
+std::string a12_magnitude(double a12);
+
+/// Holm's step-down adjustment of p-values (any order in, same order out): with the p-values
+/// sorted ascending p_(1) <= ... <= p_(m), p~_(i) = max_{j <= i} min(1, (m - j + 1) p_(j)).
+std::vector<double> holm_adjust(const std::vector<double>& p);
 
 struct Comparison {
   std::vector<std::string> sources;
@@ -65,8 +81,9 @@ struct Comparison {
 };
 
 /// records: (label, record) pairs, record as load_campaign() returns it. Throws
-/// std::invalid_argument if there are no runs, or if the records' controller types differ
-/// (naming both).
+/// std::invalid_argument if there are no runs, if the records' controller types differ
+/// (naming both), or, unless options.allow_mixed, if they come from different jobs or budgets
+/// (naming both and the flag that allows it).
 Comparison compare_records(const std::vector<std::pair<std::string, nlohmann::json>>& records,
                            const CompareOptions& options = {});
 

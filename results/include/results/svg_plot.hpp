@@ -14,6 +14,7 @@
 #include <cstddef>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace results::svg {
@@ -37,6 +38,9 @@ struct Axis {
   std::string label;
   bool log = false;                ///< log10 scale (values <= 0 are not drawn)
   std::optional<double> min, max;  ///< fixed range; default from the data
+  /// Named categories: ticks at these positions with these labels instead of numbers (a
+  /// box plot's or bar chart's groups). Empty: numeric ticks.
+  std::vector<std::pair<double, std::string>> categories;
 };
 
 struct Plot {
