@@ -201,6 +201,19 @@ std::string verdict_section(const json& run) {
   b += "<p class=\"note\">With normalisation a cost of 1 means as good as the reference "
        "controller on that scenario. Held-out / tuning = " +
        svg::escape(text(d.value("heldout_ratio", json()))) + ".</p>\n";
+  {
+    std::vector<std::vector<std::string>> rows;
+    for (const auto& sc : d.value("scenarios", json::array()))
+      rows.push_back({sc.value("scenario", std::string()),
+                      sc.value("held_out", false) ? "held out" : "tuning",
+                      text(sc.value("cost", json())), text(sc.value("default_cost", json())),
+                      text(sc.value("reference_cost", json())),
+                      sc.value("completed", true) ? "" : sc.value("stop_reason", std::string())});
+    if (!rows.empty())
+      b += html_table({"scenario", "set", "tuned", "untuned defaults", "reference controller",
+                       "stopped early"},
+                      rows);
+  }
   // The objective and the reference it normalises by: raw values per scenario.
   const json terms = d.value("terms", json::array());
   const std::string ref = d.value("reference_controller", std::string());

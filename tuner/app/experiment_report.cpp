@@ -267,11 +267,15 @@ results::svg::Plot bars_plot(const ExperimentRun& run, const jobs::ExperimentPlo
   const std::string u = unit_of(run, p.metric);
   plot.y.label = p.metric + (u.empty() ? "" : " (" + u + ")");
   plot.y.log = p.log_y;
-  std::string groups;
-  for (const auto& s : p.scenarios) groups += (groups.empty() ? "" : ", ") + s;
-  plot.x.label = "groups left to right: " + groups;
+  plot.x.label = "scenario";
   const auto& pal = svg::palette();
   const double nv = static_cast<double>(run.variants.size());
+  // Every group named under its bars; every variant in the legend once (at its first bar).
+  for (size_t g = 0; g < p.scenarios.size(); ++g)
+    plot.x.categories.emplace_back(static_cast<double>(g) * (nv + 1.0) + 0.5 * nv - 0.5,
+                                   p.scenarios[g]);
+  std::vector<bool> in_legend(run.variants.size(), false);
+  bool paper_in_legend = false;
   // Bars start at 0 (linear) or a decade below the smallest value (log).
   double floor_value = 0.0;
   if (p.log_y) {
@@ -292,25 +296,35 @@ results::svg::Plot bars_plot(const ExperimentRun& run, const jobs::ExperimentPlo
         if (c["variant"] != v.name || c["scenario"] != p.scenarios[g] || c["metric"] != p.metric)
           continue;
         const double med = val(c["ours"]["median"]);
-        if (std::isfinite(med) && (!p.log_y || med > 0))
-          plot.bands.push_back({g == 0 ? v.name : "",
+        if (std::isfinite(med) && (!p.log_y || med > 0)) {
+          plot.bands.push_back({in_legend[i] ? "" : v.name,
                                 {x0 + 0.1, x0 + 0.9},
                                 {floor_value, floor_value},
                                 {med, med},
                                 colour,
                                 0.55});
+          in_legend[i] = true;
+        }
         const double lo = val(c["ours"]["min"]), hi = val(c["ours"]["max"]);
         if (std::isfinite(lo) && std::isfinite(hi))
           plot.lines.push_back({"", {x0 + 0.5, x0 + 0.5}, {lo, hi}, "#333333", false, 1.4});
-        if (c["paper"].is_number())
-          plot.lines.push_back({g == 0 && i == 0 ? "paper (dashed)" : "",
+        if (c["paper"].is_number()) {
+          plot.lines.push_back({paper_in_legend ? "" : "paper (dashed)",
                                 {x0 + 0.05, x0 + 0.95},
                                 {c["paper"].get<double>(), c["paper"].get<double>()},
                                 "#000000",
                                 true,
                                 2.0});
+          paper_in_legend = true;
+        }
       }
     }
+  // A variant without any finite bar still gets its legend entry (an empty band), so the
+  // legend lists every variant of the experiment.
+  for (size_t i = 0; i < run.variants.size(); ++i)
+    if (!in_legend[i])
+      plot.bands.push_back({run.variants[i].name + " (no value)", {}, {}, {}, pal[i % pal.size()],
+                            0.55});
   plot.x.min = -0.5;
   plot.x.max = static_cast<double>(p.scenarios.size()) * (nv + 1.0) - 0.5;
   return plot;

@@ -1,0 +1,50 @@
+#!/usr/bin/env bash
+# The job schema editors read (`tuner schema`) states the defaults the tuner applies: every
+# "default" of an object property (but lists of objects, which the resolved job expands) equals
+# the value at the same place in job.resolved.json of
+# an empty job (the defaults the run used); the schema has an $id; a "$schema" key is accepted.
+set -euo pipefail
+TUNER=$1
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+"$TUNER" schema > "$tmp/schema.json"
+echo '{"$schema": "./job.schema.json"}' > "$tmp/empty.json"
+"$TUNER" validate "$tmp/empty.json"
+"$TUNER" run "$tmp/empty.json" --budget 1 --out "$tmp/runs" > /dev/null 2>&1
+python3 - "$tmp/schema.json" "$tmp/runs/job/latest/job.resolved.json" <<'PY'
+import json, sys
+schema = json.load(open(sys.argv[1]))
+resolved = json.load(open(sys.argv[2]))
+defs = schema["definitions"]
+assert schema["$id"].startswith("urn:"), schema["$id"]
+
+def resolve(node):
+    while "$ref" in node:
+        node = {**defs[node["$ref"].split("/")[-1]], **{k: v for k, v in node.items() if k != "$ref"}}
+    return node
+
+checked, compared = [], 0
+def walk(node, value, path):
+    global compared
+    node = resolve(node)
+    for key, sub in node.get("properties", {}).items():
+        sub_r = resolve(sub)
+        if not isinstance(value, dict) or key not in value:
+            continue
+        compact = isinstance(sub_r.get("default"), list) and any(
+            isinstance(x, dict) for x in sub_r["default"])  # e.g. scenarios: resolved expands it
+        # --budget 1 keeps this test short; --out moves the run folder.
+        overridden = f"{path}/{key}" in ("/budget/evaluations", "/outputs/dir")
+        if "default" in sub_r and not compact and not overridden:
+            want, got = sub_r["default"], value[key]
+            same = (abs(want - got) <= 1e-12 * max(1.0, abs(want))
+                    if isinstance(want, (int, float)) and isinstance(got, (int, float))
+                    and not isinstance(want, bool) else want == got)
+            assert same, f"{path}/{key}: schema default {want!r}, the tuner uses {got!r}"
+            compared += 1
+        walk(sub, value[key], f"{path}/{key}")
+
+walk(schema, resolved, "")
+assert compared >= 40, compared
+print(f"schema defaults: {compared} compared with the resolved empty job, all equal")
+PY
