@@ -95,27 +95,49 @@ Comparison compare_records(const std::vector<std::pair<std::string, json>>& reco
   Comparison cmp;
   std::string controller_type, controller_source;
   double penalty = std::numeric_limits<double>::infinity();
-  // Records of different jobs or budgets are not comparable without saying so.
-  auto job_of = [](const json& record) {
-    const json::json_pointer h("/provenance/job_hash"), b("/job_resolved/budget/evaluations"),
-        n("/job_resolved/name");
-    return std::make_tuple(record.contains(h) ? record[h].get<std::string>() : std::string(),
-                           record.contains(b) ? record[b].dump() : std::string(),
-                           record.contains(n) ? record[n].get<std::string>() : std::string("?"));
+  // Records of different problems are not comparable without saying so. The problem is the
+  // resolved job without what only says how to run it (seeds, threads, output folder): runs
+  // of one job made with different --seed are one problem; a different budget is another.
+  auto problem_of = [](const json& record) {
+    json j = record.value("job_resolved", json::object());
+    if (j.is_object())
+      for (const char* k : {"seeds", "threads", "outputs"}) j.erase(k);
+    return j.dump();
   };
-  bool mixed = false;
+  auto name_of = [](const json& record) {
+    const json::json_pointer n("/job_resolved/name");
+    return record.contains(n) && record[n].is_string() ? record[n].get<std::string>()
+                                                       : std::string("?");
+  };
+  auto budget_of = [](const json& record) {
+    const json::json_pointer b("/job_resolved/budget/evaluations");
+    return record.contains(b) ? record[b].dump() : std::string("?");
+  };
+  std::vector<std::string> problems;  // distinct problems, in order of first appearance
   for (const auto& [label, record] : records) {
-    const auto [h0, b0, n0] = job_of(records.front().second);
-    const auto [h, b, n] = job_of(record);
-    if (h == h0 && b == b0) continue;
-    mixed = true;
-    if (!options.allow_mixed)
+    const std::string pr = problem_of(record);
+    if (std::find(problems.begin(), problems.end(), pr) != problems.end()) continue;
+    problems.push_back(pr);
+    if (problems.size() > 1 && !options.allow_mixed)
       throw std::invalid_argument(
-          "compare: " + label + " comes from job '" + n + "' (hash " + h + ", budget " + b +
-          ") but " + records.front().first + " from job '" + n0 + "' (hash " + h0 +
-          ", budget " + b0 + "): compare runs of one job, or pass --allow-mixed to group "
-          "them per job");
+          "compare: " + label + " comes from job '" + name_of(record) + "' (budget " +
+          budget_of(record) + ") but " + records.front().first + " from another problem: job '" +
+          name_of(records.front().second) + "' (budget " + budget_of(records.front().second) +
+          "): compare runs of one job, or pass --allow-mixed to group them per job");
   }
+  const bool mixed = problems.size() > 1;
+  // Group label of a record: its job name, with "#k" when two problems share the name.
+  auto group_of = [&](const json& record) {
+    const std::string pr = problem_of(record), n = name_of(record);
+    int same_name = 0, index = 0;
+    for (size_t k = 0; k < problems.size(); ++k) {
+      const json j = json::parse(problems[k]);
+      if (j.value("name", std::string("?")) != n) continue;
+      ++same_name;
+      if (problems[k] == pr) index = same_name;
+    }
+    return same_name > 1 ? n + "#" + std::to_string(index) : n;
+  };
   for (const auto& [label, record] : records) {
     cmp.sources.push_back(label);
     const json::json_pointer type_ptr("/controller/type");
@@ -135,7 +157,7 @@ Comparison compare_records(const std::vector<std::pair<std::string, json>>& reco
       ComparedRun run;
       run.source = label;
       run.optimizer = r.value("optimizer", std::string("?"));
-      if (mixed) run.optimizer += " [" + std::get<2>(job_of(record)) + "]";
+      if (mixed) run.optimizer += " [" + group_of(record) + "]";
       run.seed = r.value("seed", std::uint64_t{0});
       const json s = r.value("summary", json::object());
       const double tuning = record_number(r.value("tuning_cost", json()));

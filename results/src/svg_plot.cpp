@@ -25,11 +25,12 @@ int exponent_of(double v) {
 }
 
 /// The labels of one axis's ticks, in one style per axis: on a log axis plain numbers when
-/// every tick lies in [0.01, 1000], else all as "1e-3", "2e-3" (mantissa e exponent).
+/// every tick lies in [0.01, 1000), else all as "1e-3", "2e-3" (mantissa e exponent).
 std::vector<std::string> tick_labels(const std::vector<double>& ticks, bool log) {
   std::vector<std::string> out;
   bool plain = true;
-  for (double v : ticks) plain = plain && exponent_of(v) >= -2 && exponent_of(v) <= 3;
+  if (log)
+    for (double v : ticks) plain = plain && exponent_of(v) >= -2 && exponent_of(v) <= 2;
   for (double v : ticks) {
     if (!log) {
       out.push_back(std::abs(v) < 1e-12 ? "0" : human(v, 4));
@@ -75,10 +76,25 @@ void finish_range(const Axis& axis, Scale* s, double lo, double hi) {
     hi += pad;
   }
   if (!axis.min && !axis.max && s->log) {
-    // Pad to whole decades, so the extreme values sit inside labelled ticks.
-    lo = std::floor(lo + 1e-9);
-    hi = std::ceil(hi - 1e-9);
-    if (hi <= lo) hi = lo + 1;
+    if (hi - lo >= 1.0) {
+      // A decade or more: pad to whole decades, so the extremes sit inside labelled ticks.
+      lo = std::floor(lo + 1e-9);
+      hi = std::ceil(hi - 1e-9);
+    } else {
+      // Less: pad to the enclosing 1-2-5 values, so a small change still fills the plot.
+      const double steps[] = {1.0, 2.0, 5.0, 10.0};
+      const double e0 = std::floor(lo + 1e-9), e1 = std::floor(hi - 1e-9);
+      double l = e0, h = e1 + 1.0;
+      for (double m : steps)
+        if (e0 + std::log10(m) <= lo + 1e-9) l = e0 + std::log10(m);
+      for (double m : steps)
+        if (e1 + std::log10(m) >= hi - 1e-9) {
+          h = e1 + std::log10(m);
+          break;
+        }
+      lo = l;
+      hi = h;
+    }
   }
   if (!axis.min && !axis.max && !s->log) {
     // Snap to the outer ticks so lines do not touch the frame.
@@ -321,10 +337,12 @@ std::string render(const Plot& plot) {
   };
   std::vector<double> xin = inside(xt, sx, false), yin = inside(yt, sy, true);
   std::vector<std::string> xl = tick_labels(xin, sx.log), yl = tick_labels(yin, sy.log);
-  if (!plot.x.categories.empty()) {
+  if (!plot.x.categories.empty()) {  // named ticks, those inside the frame
     xin.clear();
     xl.clear();
     for (const auto& [x, name] : plot.x.categories) {
+      const double p = sx.map(x);
+      if (p < sx.p0 - 0.5 || p > sx.p1 + 0.5) continue;
       xin.push_back(x);
       xl.push_back(name);
     }

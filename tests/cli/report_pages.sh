@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The three HTML pages the tuner writes (a run's report.html, `tuner compare --html`, an
 # experiment's report.html) render in headless Chromium: the DOM after rendering has the key
-# elements, the page loads nothing from outside, and Chromium logs no console error.
+# elements and Chromium logs no console error nor failed load (the pages reference nothing
+# outside themselves; this machine has no network, so a reference would fail and show here).
 # Skipped (77) where Chromium is not installed.
 set -euo pipefail
 TUNER=$1
@@ -11,13 +12,20 @@ CHROMIUM=$(command -v chromium || command -v chromium-browser || true)
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
-"$TUNER" run "$SRC/jobs/examples/quickstart.json" --budget 60 --out "$tmp/runs" > /dev/null 2>&1
-"$TUNER" run "$SRC/jobs/examples/optimizer-comparison.json" --budget 60 --seed 1 --out "$tmp/runs" > /dev/null 2>&1
-"$TUNER" compare "$tmp/runs/optimizer-comparison" --html "$tmp/compare.html" > /dev/null
-"$TUNER" experiment "$SRC/jobs/paper/ablation.json" --budget-scale 0.005 --seeds 1 --out "$tmp/exp" > /dev/null 2>&1
+step() {  # step LOG COMMAND...: run it, print its log if it fails
+  local log=$1
+  shift
+  "$@" > "$log" 2>&1 || { echo "failed: $*"; cat "$log"; exit 1; }
+}
+step "$tmp/q.log" "$TUNER" run "$SRC/jobs/examples/quickstart.json" --budget 60 --out "$tmp/runs"
+step "$tmp/o.log" "$TUNER" run "$SRC/jobs/examples/optimizer-comparison.json" --budget 60 --seed 1 \
+  --out "$tmp/runs"
+step "$tmp/c.log" "$TUNER" compare "$tmp/runs/optimizer-comparison" --html "$tmp/compare.html"
+step "$tmp/e.log" "$TUNER" experiment "$SRC/jobs/paper/ablation.json" --budget-scale 0.005 \
+  --seeds 1 --out "$tmp/exp"
 
 render() {  # render PAGE: the DOM after loading, console messages in $tmp/console.log
-  "$CHROMIUM" --headless --no-sandbox --disable-gpu --disable-quic --no-first-run \
+  timeout 90 "$CHROMIUM" --headless --no-sandbox --disable-gpu --disable-quic --no-first-run \
     --disable-background-networking --disable-component-update --disable-sync \
     --user-data-dir="$tmp/profile" --enable-logging=stderr --v=0 \
     --dump-dom "file://$1" 2> "$tmp/console.log"

@@ -8,7 +8,8 @@ TUNER=$1
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 "$TUNER" schema > "$tmp/schema.json"
-echo '{"$schema": "./job.schema.json"}' > "$tmp/empty.json"
+# The defaults of a scenario's sub-objects show when they are given empty.
+echo '{"$schema": "./job.schema.json", "scenarios": [{"name": "s", "wind": {}, "payload": {}}]}' > "$tmp/empty.json"
 "$TUNER" validate "$tmp/empty.json"
 "$TUNER" run "$tmp/empty.json" --budget 1 --out "$tmp/runs" > /dev/null 2>&1
 python3 - "$tmp/schema.json" "$tmp/runs/job/latest/job.resolved.json" <<'PY'
@@ -42,9 +43,13 @@ def walk(node, value, path):
                     and not isinstance(want, bool) else want == got)
             assert same, f"{path}/{key}: schema default {want!r}, the tuner uses {got!r}"
             compared += 1
-        walk(sub, value[key], f"{path}/{key}")
+        if isinstance(value[key], list) and "items" in sub_r:  # scenarios, optimizers
+            for i, element in enumerate(value[key]):
+                walk(sub_r["items"], element, f"{path}/{key}/{i}")
+        else:
+            walk(sub, value[key], f"{path}/{key}")
 
 walk(schema, resolved, "")
-assert compared >= 40, compared
+assert compared >= 80, compared
 print(f"schema defaults: {compared} compared with the resolved empty job, all equal")
 PY

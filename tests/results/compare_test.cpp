@@ -11,11 +11,14 @@ using nlohmann::json;
 
 TEST(Compare, StatisticsPerOptimizerAcrossRecords) {
   json first = test::synthetic_record();
-  // A second record (another job, same controller) with one failing pso run.
+  // A second record of the same job run with another seed (tuner run --seed 4), with one
+  // failing pso run: one problem, so no --allow-mixed is needed.
   std::vector<tuner::RunResult> runs = {test::synthetic_run("pso", 4, 150.0),
                                         test::synthetic_run("random", 4, 1.4)};
+  json resolved = first["job_resolved"];
+  resolved["seeds"] = {4};
   json second =
-      campaign_record({{"name", "other"}}, {{"name", "other"}}, test::synthetic_provenance(), runs,
+      campaign_record(first["job"], resolved, test::synthetic_provenance(), runs,
                       {{"controller", controller_json(test::fosmc())}, {"failure_penalty", 100.0}});
   const Comparison c = compare_records({{"runs/a", first}, {"runs/b", second}});
   ASSERT_EQ(c.runs.size(), 8u);
@@ -95,10 +98,13 @@ TEST(Compare, RunsOfDifferentJobsAreRefusedUnlessAllowedAndThenGroupedPerJob) {
   EXPECT_EQ(c.tests.size(), 6u);
   // Six pairs: every Holm-adjusted p is at least the raw one.
   for (const auto& t : c.tests) EXPECT_GE(t.p_holm, t.test.p_value);
-  // Another budget is another problem too.
+  // Another budget is another problem too; with the same name the groups are numbered.
   json d = a;
   d["job_resolved"]["budget"] = {{"evaluations", 900}};
   EXPECT_THROW(compare_records({{"runs/a", a}, {"runs/d", d}}), std::invalid_argument);
+  const Comparison cd = compare_records({{"runs/a", a}, {"runs/d", d}}, o);
+  EXPECT_EQ(cd.optimizers[0].optimizer, "pso [fosmc-circle#1]");
+  EXPECT_EQ(cd.optimizers[2].optimizer, "pso [fosmc-circle#2]");
 }
 
 TEST(Compare, OptionsAndErrors) {

@@ -103,6 +103,22 @@ TEST(Render, LogAxesArePaddedToWholeDecadesWithOneLabelStyle) {
   const std::vector<std::string> u = texts(render(q));
   for (const char* want : {"0.1", "1", "10", "100"})
     EXPECT_NE(std::find(u.begin(), u.end(), want), u.end()) << want;
+  // Less than a decade of data: the enclosing 1-2-5 values, not whole decades (0.1 .. 10
+  // would flatten a 10 % change).
+  Plot r;
+  r.y.log = true;
+  r.lines.push_back({"cost", {0, 1}, {0.95, 1.05}});
+  const std::vector<std::string> w = texts(render(r));
+  for (const char* want : {"0.5", "1", "2"})
+    EXPECT_NE(std::find(w.begin(), w.end(), want), w.end()) << want;
+  EXPECT_EQ(std::find(w.begin(), w.end(), "10"), w.end());
+  // 1000 and up switch the whole axis to the exponent style.
+  Plot big;
+  big.y.log = true;
+  big.lines.push_back({"cost", {0, 1}, {3.0, 4000.0}});
+  const std::vector<std::string> v = texts(render(big));
+  EXPECT_NE(std::find(v.begin(), v.end(), "1e3"), v.end());
+  EXPECT_EQ(std::find(v.begin(), v.end(), "1e+03"), v.end());
 }
 
 }  // namespace

@@ -18,7 +18,8 @@ int run_compare(const std::vector<std::string>& runs, double target, bool json_o
   std::vector<std::filesystem::path> seen;  // canonical folders: runs/<job>/latest is a link
   auto first_time = [&](const std::filesystem::path& p) {
     std::error_code ec;
-    const auto c = std::filesystem::weakly_canonical(p, ec);
+    auto c = std::filesystem::weakly_canonical(p, ec);
+    if (ec || c.empty()) c = std::filesystem::absolute(p);
     if (std::find(seen.begin(), seen.end(), c) != seen.end()) return false;
     seen.push_back(c);
     return true;

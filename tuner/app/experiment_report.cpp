@@ -272,7 +272,7 @@ results::svg::Plot bars_plot(const ExperimentRun& run, const jobs::ExperimentPlo
   const double nv = static_cast<double>(run.variants.size());
   // Every group named under its bars; every variant in the legend once (at its first bar).
   for (size_t g = 0; g < p.scenarios.size(); ++g)
-    plot.x.categories.emplace_back(static_cast<double>(g) * (nv + 1.0) + 0.5 * nv - 0.5,
+    plot.x.categories.emplace_back(static_cast<double>(g) * (nv + 1.0) + 0.5 * nv,
                                    p.scenarios[g]);
   std::vector<bool> in_legend(run.variants.size(), false);
   bool paper_in_legend = false;

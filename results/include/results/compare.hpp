@@ -23,8 +23,10 @@ struct CompareOptions {
   /// Runs with final cost >= this (or non-finite) count as failures; default: the records'
   /// failure penalty (record_failure_penalty; the smallest if the records differ).
   std::optional<double> failure_penalty;
-  /// Records of different jobs (provenance.job_hash) or budgets are refused unless this is
-  /// set; then every optimizer label is grouped per job as "<optimizer> [<job name>]".
+  /// Records of different problems (the resolved job without seeds, threads and outputs: so
+  /// another budget is another problem, another --seed is not) are refused unless this is
+  /// set; then every optimizer label is grouped per problem as "<optimizer> [<job name>]"
+  /// ("<job name>#2" when two problems share a name).
   bool allow_mixed = false;
 };
 
