@@ -227,8 +227,14 @@ FractionalSettings parse_fractional_settings(const json& f, const std::string& p
   s.prewarp_frequency = number_at(f, "prewarp_frequency", pointer);
   // Files written before soe_tolerance was recorded never used the SumOfExponentials method.
   if (f.contains("soe_tolerance")) s.soe_tolerance = number_at(f, "soe_tolerance", pointer);
+  // alpha and caputo are templates that every fractional term replaces with its own order
+  // and flag (FOSMC: alpha - 1 and 1 - alpha of its parameter alpha), so they are checked for
+  // being numbers only; older files carry the tuned alpha here (1.0 is then valid too).
+  FractionalSettings check = s;
+  check.alpha = -0.5;
+  check.caputo = false;
   std::string why;
-  if (!s.IsValid(&why)) bad(pointer, why);
+  if (!check.IsValid(&why)) bad(pointer, why);
   return s;
 }
 

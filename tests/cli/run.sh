@@ -28,6 +28,12 @@ folder=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["run_fo
 test -s "$folder/report.html"
 grep -q "<svg" "$folder/report.html"
 "$TUNER" export "$folder" --format ros2 | grep -q "ros__parameters:"
+# A job name with '-' exports a sanitised node name (as gains.yaml has it), or the one given.
+cmp_folder=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["run_folder"])' "$tmp/optimizer-comparison.json")
+"$TUNER" export "$cmp_folder" --format ros2 | grep -qx 'optimizer_comparison:'
+"$TUNER" export "$cmp_folder" --format ros2 --node-name '/**' | grep -qx '/\*\*:'
+# The quick start's gains load in the runtime library (tuner simulate --gains reads them with it).
+"$TUNER" simulate "$SRC/jobs/examples/quickstart.json" --gains "$folder/gains.json" > /dev/null
 "$TUNER" export "$folder" --format header | grep -q "static const double"
 "$TUNER" export "$folder" --format json | python3 -c 'import json,sys; g=json.load(sys.stdin); assert g["controller_type"] == "fosmc", g.keys()'
 "$TUNER" compare "$(dirname "$folder")" --json | python3 -c 'import json,sys; json.load(sys.stdin)'

@@ -110,6 +110,29 @@ TEST(RuntimeController, LoadsParametersByNameRbfConstantsAndSettings) {
   }
 }
 
+TEST(RuntimeController, AlphaAtItsUpperBoundLoadsAndSteps) {
+  // A tuned alpha of 1 (the parameter's upper bound): the FOSMC's terms then run at orders 0,
+  // which the sum-of-exponentials operator represents exactly. Older files also carry the
+  // parameter alpha in fractional.alpha, where it is only a template.
+  json file = gain_file();
+  for (auto& p : file["parameters"])
+    if (p["name"] == "alpha") p["value"] = 1.0;
+  file["fractional"]["alpha"] = 1.0;
+  RuntimeController rt = RuntimeController::from_json(file, model());
+  EXPECT_EQ(rt.params().values[static_cast<size_t>(rt.controller().parameter_index("alpha"))],
+            1.0);
+  Measurement x = Measurement::zeros(model());
+  Reference r = Reference::zeros(model());
+  for (int k = 0; k < 50; ++k) {
+    fill(k, model(), &x, &r);
+    EXPECT_TRUE(rt.step(x, r).allFinite()) << "step " << k;
+  }
+  // A file whose operator fields are wrong still fails, naming them.
+  json bad = file;
+  bad["fractional"]["soe_tolerance"] = 0.5;
+  EXPECT_THROW(RuntimeController::from_json(bad, model()), std::invalid_argument);
+}
+
 TEST(RuntimeController, StepGivesTheTorquesOfThePlainControllerAndResetRestarts) {
   RuntimeController rt = RuntimeController::from_json(gain_file(), model());
   // Independent path: the same controller built by hand with the same settings and params.

@@ -54,7 +54,8 @@ TEST(GainSetFromRecord, DefaultsToTheBestRunAndUsesTheControllerDescription) {
   EXPECT_EQ(g.rbf[2].hidden(), 5);
   EXPECT_DOUBLE_EQ(g.rbf[2].weights[4], 0.22);
   ASSERT_TRUE(g.fractional.is_object());
-  EXPECT_EQ(g.fractional["alpha"], g.parameters[0].value);
+  // The operator settings as recorded: their alpha is the template, not the parameter alpha.
+  EXPECT_EQ(g.fractional["alpha"], r["controller"]["fractional"]["alpha"]);
   EXPECT_EQ(g.fractional["h"], 1e-3);
   // A given optimizer / seed.
   EXPECT_EQ(gain_set_from_record(r, "random").provenance["seed"], 2);

@@ -55,14 +55,17 @@ int run_compare(const std::vector<std::string>& runs, double target, bool json_o
 }
 
 int run_export(const std::string& run, const std::string& format, const std::string& optimizer,
-               std::optional<std::uint64_t> seed) {
+               std::optional<std::uint64_t> seed, const std::string& node_name) {
   if (!std::filesystem::exists(run))
     throw InputError(run, {{"", "no such run folder or result.json"}});
   const nlohmann::json record = results::load_campaign(run);
   const results::GainFormat fmt = results::gain_format_from_string(format);
   const results::GainSet g = results::gain_set_from_record(record, optimizer, seed, run);
-  std::cout << results::render_gains(
-      g, fmt, record.value("job", nlohmann::json::object()).value("name", std::string("tuner")));
+  // The node as `tuner run` names it in gains.yaml: the job name, sanitised (a job name may
+  // hold '-' and '.', a ROS name may not), unless given.
+  const std::string job =
+      record.value("job", nlohmann::json::object()).value("name", std::string("job"));
+  std::cout << results::render_gains(g, fmt, node_name.empty() ? ros_node_name(job) : node_name);
   return 0;
 }
 

@@ -98,6 +98,10 @@ int main(int argc, char** argv) {
   exp->add_option("--format", export_format, "json | ros2 | header | csv")->default_val("json");
   exp->add_option("--optimizer", export_optimizer, "Optimizer label of the run to export");
   exp->add_option("--seed", export_seed, "Seed of the run to export");
+  std::string export_node;
+  exp->add_option("--node-name", export_node,
+                  "ros2: the node name (a ROS name or /**); default: the job name with every "
+                  "character outside [A-Za-z0-9_] replaced by _, as in the run's gains.yaml");
 
   std::vector<std::string> validate_files;
   CLI::App* val =
@@ -157,7 +161,8 @@ int main(int argc, char** argv) {
       return tuner_cli::run_compare(compare_runs, compare_target, compare_json, compare_html,
                                     compare_mixed);
     if (exp->parsed())
-      return tuner_cli::run_export(export_run, export_format, export_optimizer, export_seed);
+      return tuner_cli::run_export(export_run, export_format, export_optimizer, export_seed,
+                                   export_node);
     if (val->parsed()) return jobs::validate_files(validate_files, std::cerr);
     if (schema->parsed()) {
       std::cout << jobs::schema_text();

@@ -84,7 +84,9 @@ std::vector<std::string> channel_names(const plant::Model& nominal);
 /// soe_tolerance}.
 nlohmann::json fractional_settings_json(const FractionalSettings& f);
 /// Inverse of fractional_settings_json(): every field required and of the right type, then
-/// FractionalSettings::IsValid(). Throws std::invalid_argument naming the field.
+/// FractionalSettings::IsValid() of the operator's own fields (alpha and caputo are templates
+/// that each fractional term replaces, so any number is accepted there). Throws
+/// std::invalid_argument naming the field.
 FractionalSettings parse_fractional_settings(const nlohmann::json& f, const std::string& pointer);
 
 /// Structure settings from a settings object of the job format (docs/jobs.md
