@@ -307,3 +307,55 @@ TEST(Campaign, PsoFindsTheItaeOptimalDerivativeGain) {
 
 }  // namespace
 }  // namespace tuner
+
+namespace tuner {
+namespace {
+
+TEST(Evaluator, RbfFitPoolsTheSamplesOfEveryTuningScenario) {
+  TuningProblem p = short_problem();  // nominal and noisy tuning scenarios, 0.3 s each
+  p.controller_settings.rbf.enabled = true;
+  p.rbf_fit = RbfFitMode::kFinal;
+  Evaluator ev(p, 1);
+  const controllers::Params start = ev.params_for(ev.initial_point());
+  std::vector<RbfFitSummary> summaries;
+  const controllers::Params fitted = ev.fit_rbf(start, &summaries);
+  const int samples = rollout_samples(p.simulation);
+  ASSERT_EQ(summaries.size(), static_cast<size_t>(ev.controller().num_channels()));
+  // The same fit, computed independently: one rollout per scenario with the fit's draws, the
+  // samples side by side, fit_rbf_weights on them.
+  std::vector<Trace> traces(p.scenarios.size());
+  const plant::Model nominal(p.plant);
+  for (size_t s = 0; s < p.scenarios.size(); ++s) {
+    traces[s].record_rbf = true;
+    const Scenario d =
+        scenario_with_draws(p.scenarios[s], p.job_seed, 0, ~std::uint64_t{0} - 1, s);
+    rollout(nominal, ev.controller(), start, d, p.reference, p.simulation, &traces[s]);
+  }
+  int compared = 0;
+  for (int c = 0; c < ev.controller().num_channels(); ++c) {
+    EXPECT_EQ(summaries[static_cast<size_t>(c)].samples,
+              static_cast<int>(p.scenarios.size()) * (samples - 1));
+    Eigen::MatrixXd X0, X1;
+    Eigen::VectorXd y0, y1;
+    rbf_fit_samples(traces[0], c, &X0, &y0);
+    rbf_fit_samples(traces[1], c, &X1, &y1);
+    Eigen::MatrixXd X(X0.rows(), X0.cols() + X1.cols());
+    X << X0, X1;
+    Eigen::VectorXd y(y0.size() + y1.size());
+    y << y0, y1;
+    const controllers::RbfParams& r0 = fitted.rbf[static_cast<size_t>(c)];
+    Eigen::MatrixXd centres = r0.centres;
+    Eigen::VectorXd widths = r0.widths;
+    Eigen::VectorXd weights = Eigen::VectorXd::Zero(r0.widths.size());
+    const RbfFitSummary s = fit_rbf_weights(X, y, &centres, &widths, &weights, p.rbf_fit_options);
+    ASSERT_TRUE(s.IsSolutionUsable());
+    if (weights.norm() <= p.controller_settings.rbf.weight_norm_bound) {  // else scaled down
+      EXPECT_EQ(weights, r0.initial_weights) << "channel " << c;
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, 0);
+}
+
+}  // namespace
+}  // namespace tuner

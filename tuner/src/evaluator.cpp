@@ -475,12 +475,19 @@ controllers::Params Evaluator::fit_rbf(const controllers::Params& params,
   if (!ro.enabled)
     throw std::invalid_argument(
         "rbf_fit: the controller has no RBF network (settings rbf.enabled is false)");
-  Trace trace;
-  trace.record_rbf = true;
-  const Scenario d =
-      scenario_with_draws(pb.scenarios.front(), pb.job_seed, 0, ~std::uint64_t{0} - 1, 0);
-  const RolloutResult r = rollout_prepared(impl_->true_plants.front(), *controller_, params, d,
-                                           impl_->reference, pb.simulation, &trace);
+  // One rollout per tuning scenario (its own draws), in order: the fit pools their samples.
+  std::vector<Trace> traces(pb.scenarios.size());
+  std::string stopped;
+  for (size_t s = 0; s < pb.scenarios.size(); ++s) {
+    traces[s].record_rbf = true;
+    const Scenario d =
+        scenario_with_draws(pb.scenarios[s], pb.job_seed, 0, ~std::uint64_t{0} - 1, s);
+    const RolloutResult r = rollout_prepared(impl_->true_plants[s], *controller_, params, d,
+                                             impl_->reference, pb.simulation, &traces[s]);
+    if (traces[s].samples < 3)
+      stopped += (stopped.empty() ? "" : "; ") + pb.scenarios[s].name + " stopped after " +
+                 std::to_string(traces[s].samples) + " samples (" + r.message + ")";
+  }
   controllers::Params out = params;
   const int nv = controller_->num_channels();
   const int inputs = ro.input == controllers::RbfInput::kSlidingVariable ? 1 : 2;
@@ -489,19 +496,31 @@ controllers::Params Evaluator::fit_rbf(const controllers::Params& params,
                    controllers::RbfParams::uniform(inputs, ro.hidden, -ro.centre_span,
                                                    ro.centre_span, ro.width));
   if (summaries) summaries->clear();
-  if (trace.samples < 3) {
+  size_t usable = 0;
+  for (const Trace& t : traces) usable += t.samples >= 3 ? 1 : 0;
+  if (usable == 0) {
     if (summaries) {
       RbfFitSummary s;
-      s.message = "rollout for the fit stopped after " + std::to_string(trace.samples) +
-                  " samples (" + r.message + ")";
+      s.message = "every rollout for the fit stopped early: " + stopped;
       summaries->push_back(s);
     }
     return params;
   }
   for (int c = 0; c < nv; ++c) {
+    // The samples of every tuning scenario whose rollout recorded any, side by side.
     Eigen::MatrixXd X;
     Eigen::VectorXd y;
-    rbf_fit_samples(trace, c, &X, &y);
+    for (const Trace& t : traces) {
+      if (t.samples < 3) continue;
+      Eigen::MatrixXd Xs;
+      Eigen::VectorXd ys;
+      rbf_fit_samples(t, c, &Xs, &ys);
+      const Eigen::Index n0 = X.cols();
+      X.conservativeResize(Xs.rows(), n0 + Xs.cols());
+      X.rightCols(Xs.cols()) = Xs;
+      y.conservativeResize(n0 + ys.size());
+      y.tail(ys.size()) = ys;
+    }
     controllers::RbfParams& rp = out.rbf[static_cast<size_t>(c)];
     Eigen::MatrixXd centres = rp.centres;
     Eigen::VectorXd widths = rp.widths, weights = rp.initial_weights;

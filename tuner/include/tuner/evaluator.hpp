@@ -37,7 +37,7 @@ namespace tuner {
 /// RBF weight fitting by least squares (seed section 3.1: "least squares method").
 enum class RbfFitMode {
   kNone,            ///< online adaptation only, from the loaded/default initial weights
-  kFinal,           ///< fit once for the final gains (on the nominal scenario), then re-score
+  kFinal,           ///< fit once for the final gains (every tuning scenario), then re-score
   kEveryEvaluation  ///< two-level tuning: fit for every candidate before scoring it
 };
 RbfFitMode rbf_fit_mode_from_string(const std::string& name);  ///< none | final | every_evaluation
@@ -183,9 +183,11 @@ class Evaluator {
                                              std::uint64_t run, std::uint64_t batch,
                                              double* aggregate);
 
-  /// Fits the RBF output weights of `params` by least squares from a rollout on the first
-  /// tuning scenario (inputs: the network inputs; targets: the torque residual of the nominal
-  /// model). Returns params with the fitted weights as initial weights; summaries per channel.
+  /// Fits the RBF output weights of `params` by least squares, pooling the samples of one
+  /// rollout on every tuning scenario (in order, each with its own draws; a rollout that
+  /// stopped early contributes what it recorded): inputs are the network inputs, targets the
+  /// torque residual of the nominal model. Returns params with the fitted weights as initial
+  /// weights; summaries per channel (RbfFitSummary::samples = the pooled count).
   controllers::Params fit_rbf(const controllers::Params& params,
                               std::vector<RbfFitSummary>* summaries);
 
