@@ -35,9 +35,9 @@ constexpr ExperimentMetricInfo kMetrics[] = {
 };
 
 const std::vector<std::string> kTopFields = {
-    "$schema",    "experiment",     "title",         "paper",           "description",   "seeds",
-    "base_job",   "feedback_error", "steady_window", "settle_fraction", "variants",
-    "cells",      "claims",         "plots",         "choices"};
+    "$schema",  "experiment", "title",          "paper",         "description",
+    "seeds",    "base_job",   "feedback_error", "steady_window", "settle_fraction",
+    "variants", "cells",      "claims",         "plots",         "choices"};
 
 bool folder_safe(const std::string& s) {
   if (s.empty() || s.size() > 64 || !std::isalnum(static_cast<unsigned char>(s[0]))) return false;

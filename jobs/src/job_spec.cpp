@@ -148,8 +148,8 @@ std::string to_string(plant::Wind::Profile p) {
 
 // Actuation / sensing: the given fields of `j` over `base` (the job's, or the defaults).
 plant::Actuation parse_actuation(const json& j, plant::Actuation a) {
-  for (auto [name, spec] : {std::pair<const char*, plant::ActuatorSpec*>{"wheels", &a.wheels},
-                            {"joints", &a.joints}}) {
+  for (auto [name, spec] :
+       {std::pair<const char*, plant::ActuatorSpec*>{"wheels", &a.wheels}, {"joints", &a.joints}}) {
     const json& g = sub(j, name);
     spec->time_constant = num(g, "time_constant", spec->time_constant);
     spec->delay = integer(g, "delay", spec->delay);
@@ -159,8 +159,8 @@ plant::Actuation parse_actuation(const json& j, plant::Actuation a) {
 }
 
 plant::Sensing parse_sensing(const json& j, plant::Sensing s) {
-  for (auto [name, spec] : {std::pair<const char*, plant::SensorSpec*>{"wheels", &s.wheels},
-                            {"joints", &s.joints}}) {
+  for (auto [name, spec] :
+       {std::pair<const char*, plant::SensorSpec*>{"wheels", &s.wheels}, {"joints", &s.joints}}) {
     const json& g = sub(j, name);
     spec->delay = integer(g, "delay", spec->delay);
     spec->counts_per_revolution = num(g, "counts_per_revolution", spec->counts_per_revolution);

@@ -761,8 +761,8 @@ void check_objective(const json& job, Issues* out) {
     if (!p || !out->clean(pp)) continue;
     const jobs::ObjectiveSpec defaults;  // saturation and reversal on, chattering off
     const jobs::Penalty& d = std::string(name) == "chattering"   ? defaults.chattering
-                       : std::string(name) == "saturation" ? defaults.saturation
-                                                           : defaults.reversal;
+                             : std::string(name) == "saturation" ? defaults.saturation
+                                                                 : defaults.reversal;
     const double weight = number(field(*p, "weight")).value_or(d.weight);
     const double threshold = number(field(*p, "threshold")).value_or(d.threshold);
     if (weight > 0 && !(threshold > 0)) {
@@ -855,8 +855,9 @@ std::vector<JobIssue> validate(const json& job, const std::string& /*file*/) {
   // An experiment file of `tuner experiment` is not a job: say so instead of listing its
   // fields as unknown.
   if (job.is_object() && job.contains("base_job") && job.contains("variants")) {
-    out.add("", "this is an experiment file (it has base_job and variants), not a job: run it "
-                "with `tuner experiment FILE`; `tuner validate` checks job files");
+    out.add("",
+            "this is an experiment file (it has base_job and variants), not a job: run it "
+            "with `tuner experiment FILE`; `tuner validate` checks job files");
     return out.take();
   }
   schema_issues(job, &out);

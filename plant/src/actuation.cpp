@@ -36,7 +36,8 @@ bool ActuatorSpec::IsValid(std::string* why) const {
 }
 
 bool Actuation::IsValid(std::string* why) const {
-  return prefixed(wheels.IsValid(why), why, "wheels") && prefixed(joints.IsValid(why), why, "joints");
+  return prefixed(wheels.IsValid(why), why, "wheels") &&
+         prefixed(joints.IsValid(why), why, "joints");
 }
 
 bool SensorSpec::IsValid(std::string* why) const {
@@ -52,7 +53,8 @@ double SensorSpec::resolution() const {
 }
 
 bool Sensing::IsValid(std::string* why) const {
-  return prefixed(wheels.IsValid(why), why, "wheels") && prefixed(joints.IsValid(why), why, "joints");
+  return prefixed(wheels.IsValid(why), why, "wheels") &&
+         prefixed(joints.IsValid(why), why, "joints");
 }
 
 void quantise_angles(const Model& model, const Sensing& sensing, VecQ& q) {

@@ -236,8 +236,8 @@ std::string comparison_table(const Comparison& c) {
                     human(c.target_cost) + "; failure penalty " + human(c.failure_penalty) + "\n\n";
   std::vector<std::vector<std::string>> rows;
   for (const auto& s : c.optimizers)
-    rows.push_back({s.optimizer, std::to_string(s.runs), cell(s.median), cell(s.iqr),
-                    cell(s.best), cell(s.worst), std::to_string(s.failures),
+    rows.push_back({s.optimizer, std::to_string(s.runs), cell(s.median), cell(s.iqr), cell(s.best),
+                    cell(s.worst), std::to_string(s.failures),
                     std::to_string(s.reached) + "/" + std::to_string(s.runs),
                     cell(s.evaluations_to_target), cell(s.wall_time_to_target_s, 3)});
   out += table({"optimizer", "runs", "median", "IQR", "best", "worst", "failures", "reached",
@@ -250,8 +250,8 @@ std::string comparison_table(const Comparison& c) {
     out += "\nMann-Whitney U (two-sided, final cost), Vargha-Delaney A12, Holm-adjusted p:\n";
     std::vector<std::vector<std::string>> t;
     for (const auto& p : c.tests)
-      t.push_back({p.a + " vs " + p.b, human(p.test.u, 6), p_text(p.test.p_value),
-                   p_text(p.p_holm), human(p.a12, 3) + " " + a12_magnitude(p.a12),
+      t.push_back({p.a + " vs " + p.b, human(p.test.u, 6), p_text(p.test.p_value), p_text(p.p_holm),
+                   human(p.a12, 3) + " " + a12_magnitude(p.a12),
                    p.test.exact ? "exact" : "normal"});
     out += table({"pair", "U", "p", "p (Holm)", "A12", "method"}, t);
     out += "A12 = P(first has the higher final cost); < 0.5: the first tends to end lower.\n";
@@ -333,8 +333,9 @@ std::string comparison_html(const Comparison& c) {
       if (r.optimizer == s.optimizer) v.push_back(r.final_cost);
     groups.emplace_back(s.optimizer, v);
   }
-  body += box_plot(groups, "Final cost per optimizer (box: quartiles, whiskers: min-max, dots: runs)",
-                   "final cost");
+  body +=
+      box_plot(groups, "Final cost per optimizer (box: quartiles, whiskers: min-max, dots: runs)",
+               "final cost");
   std::vector<std::vector<std::string>> rows;
   for (const auto& s : c.optimizers)
     rows.push_back({s.optimizer, std::to_string(s.runs), cell(s.median), cell(s.q1), cell(s.q3),

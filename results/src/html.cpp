@@ -29,7 +29,8 @@ std::string html_page(const std::string& title, const std::string& body) {
          "li.warning{color:#8a1c1c}li.info{color:#555}li span.advice{color:#333;display:block;"
          "font-size:13px}\n"
          ".range{display:inline-block;width:160px;height:10px;background:#eee;position:relative;"
-         "border:1px solid #bbb;vertical-align:middle}.range i{position:absolute;top:-3px;width:3px;"
+         "border:1px solid #bbb;vertical-align:middle}.range "
+         "i{position:absolute;top:-3px;width:3px;"
          "height:16px;background:#246}.range.edge i{background:#c22}\n"
          "</style>\n</head>\n<body>\n" +
          body + "</body>\n</html>\n";
@@ -76,8 +77,7 @@ std::string anytime_plot(const std::vector<std::pair<std::string, AnytimeCurve>>
 }
 
 std::string box_plot(const std::vector<std::pair<std::string, std::vector<double>>>& groups,
-                     const std::string& title, const std::string& ylabel, int width,
-                     int height) {
+                     const std::string& title, const std::string& ylabel, int width, int height) {
   svg::Plot p;
   p.title = title;
   p.width = width;

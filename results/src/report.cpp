@@ -167,8 +167,9 @@ std::string verdict_section(const json& run) {
   std::string b = "<section id=\"verdict\"><h2>Verdict</h2>\n";
   const json d = run.value("diagnostics", json());
   if (!d.is_object()) {
-    return b + "<p class=\"note\">No diagnostics for this run (interrupted, or a record "
-               "written before diagnostics existed).</p>\n</section>\n";
+    return b +
+           "<p class=\"note\">No diagnostics for this run (interrupted, or a record "
+           "written before diagnostics existed).</p>\n</section>\n";
   }
   const bool pass = d.value("pass", false);
   const json flags = d.value("flags", json::array());
@@ -176,16 +177,17 @@ std::string verdict_section(const json& run) {
   for (const auto& f : flags) warnings += f.value("severity", std::string()) == "warning";
   b += std::string("<p class=\"verdict ") + (pass ? "pass" : "fail") + "\">" +
        (pass ? "Passes every deployability check"
-             : std::to_string(warnings) + " deployability warning(s): read them before using "
-                                          "these gains") +
+             : std::to_string(warnings) +
+                   " deployability warning(s): read them before using "
+                   "these gains") +
        "</p>\n";
   if (!flags.empty()) {
     b += "<ul>\n";
     for (const auto& f : flags)
       b += "<li class=\"" + svg::escape(f.value("severity", std::string())) + "\"><b>" +
            svg::escape(f.value("severity", std::string())) + "</b> (" +
-           svg::escape(f.value("code", std::string())) + "): " +
-           svg::escape(f.value("message", std::string())) + "<span class=\"advice\">" +
+           svg::escape(f.value("code", std::string())) +
+           "): " + svg::escape(f.value("message", std::string())) + "<span class=\"advice\">" +
            svg::escape(f.value("advice", std::string())) + "</span></li>\n";
     b += "</ul>\n";
   }
@@ -210,9 +212,9 @@ std::string verdict_section(const json& run) {
                       text(sc.value("reference_cost", json())),
                       sc.value("completed", true) ? "" : sc.value("stop_reason", std::string())});
     if (!rows.empty())
-      b += html_table({"scenario", "set", "tuned", "untuned defaults", "reference controller",
-                       "stopped early"},
-                      rows);
+      b += html_table(
+          {"scenario", "set", "tuned", "untuned defaults", "reference controller", "stopped early"},
+          rows);
   }
   // The objective and the reference it normalises by: raw values per scenario.
   const json terms = d.value("terms", json::array());
@@ -229,12 +231,10 @@ std::string verdict_section(const json& run) {
               ")";
     b += "<h3>Objective</h3>\n<p>Terms: " + svg::escape(list) + ". " +
          (ref.empty() ? std::string("Raw weighted sum (no normalisation).")
-                      : "Each term is divided by the reference controller <b>" +
-                            svg::escape(ref) +
+                      : "Each term is divided by the reference controller <b>" + svg::escape(ref) +
                             "</b>'s value on the same scenario (at least the term's floor), "
                             "the sum by the sum of the weights.") +
-         " Hinge penalties: " + svg::escape(pens.empty() ? std::string("none") : pens) +
-         ".</p>\n";
+         " Hinge penalties: " + svg::escape(pens.empty() ? std::string("none") : pens) + ".</p>\n";
     std::vector<std::vector<std::string>> rows;
     for (const auto& sc : d.value("scenarios", json::array()))
       for (const auto& t : sc.value("reference_terms", json::array())) {
@@ -271,13 +271,11 @@ std::string verdict_section(const json& run) {
   std::vector<std::vector<std::string>> rows;
   for (const auto& sc : d.value("scenarios", json::array()))
     for (const auto& c : sc.value("channels", json::array()))
-      rows.push_back({sc.value("scenario", std::string()) +
-                          (sc.value("held_out", false) ? " (held out)" : ""),
-                      c.value("channel", std::string()),
-                      text(c.value("saturation_fraction", json())),
-                      text(c.value("peak_ratio", json())),
-                      text(c.value("total_variation_per_s", json())),
-                      text(c.value("reversal_fraction", json()))});
+      rows.push_back(
+          {sc.value("scenario", std::string()) + (sc.value("held_out", false) ? " (held out)" : ""),
+           c.value("channel", std::string()), text(c.value("saturation_fraction", json())),
+           text(c.value("peak_ratio", json())), text(c.value("total_variation_per_s", json())),
+           text(c.value("reversal_fraction", json()))});
   if (!rows.empty()) {
     b += "<h3>Actuators of the tuned gains</h3>\n";
     b += html_table({"scenario", "channel", "time at limit (-)", "peak command / limit (-)",
@@ -412,10 +410,10 @@ std::string render_report_html(const json& record, const ReportInputs& in) {
     tracking += "<h3>" + svg::escape(name) + "</h3>\n<div class=\"plots\">" + plots + "</div>\n";
     // One panel per channel group (wheels, arm joints): each with its own scale.
     const int w = mobile ? 2 : 0;
-    errors += channel_plot(record, t, t.error, 0, w, "Wheel errors q_ref - q: " + name,
-                           "error (rad)");
-    errors += channel_plot(record, t, t.error, w, t.nv, "Joint errors q_ref - q: " + name,
-                           "error (rad)");
+    errors +=
+        channel_plot(record, t, t.error, 0, w, "Wheel errors q_ref - q: " + name, "error (rad)");
+    errors +=
+        channel_plot(record, t, t.error, w, t.nv, "Joint errors q_ref - q: " + name, "error (rad)");
     torques += channel_plot(record, t, t.tau_applied, 0, w, "Wheel torques: " + name,
                             "torque (N m)", limits);
     torques += channel_plot(record, t, t.tau_applied, w, t.nv, "Joint torques: " + name,

@@ -119,8 +119,7 @@ TEST(RuntimeController, AlphaAtItsUpperBoundLoadsAndSteps) {
     if (p["name"] == "alpha") p["value"] = 1.0;
   file["fractional"]["alpha"] = 1.0;
   RuntimeController rt = RuntimeController::from_json(file, model());
-  EXPECT_EQ(rt.params().values[static_cast<size_t>(rt.controller().parameter_index("alpha"))],
-            1.0);
+  EXPECT_EQ(rt.params().values[static_cast<size_t>(rt.controller().parameter_index("alpha"))], 1.0);
   Measurement x = Measurement::zeros(model());
   Reference r = Reference::zeros(model());
   for (int k = 0; k < 50; ++k) {

@@ -8,8 +8,8 @@
 #include <cstdlib>
 #include <filesystem>
 
-#include "results/files.hpp"
 #include "plant/model_json.hpp"
+#include "results/files.hpp"
 #include "test_support.hpp"
 #include "tuner/diagnostics.hpp"
 

@@ -79,19 +79,19 @@ TEST(Objective, TheReferenceItselfCostsOneWhateverTheWeights) {
 
 TEST(Objective, FloorsInPhysicalUnitsScaleWithTheMetric) {
   ObjectiveSpec o;
-  o.terms = {{"joint_rmse", 1.0},  {"base_iae", 1.0},      {"ee_ise", 1.0},
-             {"joint_itae", 1.0},  {"rise_time", 1.0},     {"overshoot_percent", 1.0},
-             {"effort", 1.0},      {"reversal_fraction", 1.0}, {"lateral_rmse", 1.0, 5e-3}};
+  o.terms = {{"joint_rmse", 1.0}, {"base_iae", 1.0},          {"ee_ise", 1.0},
+             {"joint_itae", 1.0}, {"rise_time", 1.0},         {"overshoot_percent", 1.0},
+             {"effort", 1.0},     {"reversal_fraction", 1.0}, {"lateral_rmse", 1.0, 5e-3}};
   const double T = 4.0;
-  EXPECT_DOUBLE_EQ(term_floor(o, 0, T), 1e-4);               // rad
-  EXPECT_DOUBLE_EQ(term_floor(o, 1, T), 1e-4 * T);           // m s
-  EXPECT_DOUBLE_EQ(term_floor(o, 2, T), 1e-8 * T);           // m^2 s
-  EXPECT_DOUBLE_EQ(term_floor(o, 3, T), 0.5 * 1e-4 * T * T); // rad s^2
-  EXPECT_DOUBLE_EQ(term_floor(o, 4, T), 1e-3);               // s
-  EXPECT_DOUBLE_EQ(term_floor(o, 5, T), 0.1);                // %
-  EXPECT_DOUBLE_EQ(term_floor(o, 6, T), 1e-4 * T);           // N^2 m^2 s
-  EXPECT_DOUBLE_EQ(term_floor(o, 7, T), 1e-3);               // -
-  EXPECT_DOUBLE_EQ(term_floor(o, 8, T), 5e-3);               // the term's own floor
+  EXPECT_DOUBLE_EQ(term_floor(o, 0, T), 1e-4);                // rad
+  EXPECT_DOUBLE_EQ(term_floor(o, 1, T), 1e-4 * T);            // m s
+  EXPECT_DOUBLE_EQ(term_floor(o, 2, T), 1e-8 * T);            // m^2 s
+  EXPECT_DOUBLE_EQ(term_floor(o, 3, T), 0.5 * 1e-4 * T * T);  // rad s^2
+  EXPECT_DOUBLE_EQ(term_floor(o, 4, T), 1e-3);                // s
+  EXPECT_DOUBLE_EQ(term_floor(o, 5, T), 0.1);                 // %
+  EXPECT_DOUBLE_EQ(term_floor(o, 6, T), 1e-4 * T);            // N^2 m^2 s
+  EXPECT_DOUBLE_EQ(term_floor(o, 7, T), 1e-3);                // -
+  EXPECT_DOUBLE_EQ(term_floor(o, 8, T), 5e-3);                // the term's own floor
   o.floors.angle = 2e-4;
   EXPECT_DOUBLE_EQ(term_floor(o, 3, T), 0.5 * 2e-4 * T * T);
 }
@@ -327,8 +327,7 @@ TEST(Evaluator, RbfFitPoolsTheSamplesOfEveryTuningScenario) {
   const plant::Model nominal(p.plant);
   for (size_t s = 0; s < p.scenarios.size(); ++s) {
     traces[s].record_rbf = true;
-    const Scenario d =
-        scenario_with_draws(p.scenarios[s], p.job_seed, 0, ~std::uint64_t{0} - 1, s);
+    const Scenario d = scenario_with_draws(p.scenarios[s], p.job_seed, 0, ~std::uint64_t{0} - 1, s);
     rollout(nominal, ev.controller(), start, d, p.reference, p.simulation, &traces[s]);
   }
   int compared = 0;

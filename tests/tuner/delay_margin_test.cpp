@@ -15,10 +15,10 @@
 namespace tuner {
 namespace {
 
-constexpr double kT = 1e-3;       // s, control period = plant step
-constexpr double kJ = 1.0 / 12;   // kg m^2, a 1 kg, 0.5 m rod about its end
-constexpr double kKd = 0.5;       // N m s/rad
-constexpr int kDelay = 10;        // control periods
+constexpr double kT = 1e-3;      // s, control period = plant step
+constexpr double kJ = 1.0 / 12;  // kg m^2, a 1 kg, 0.5 m rod about its end
+constexpr double kKd = 0.5;      // N m s/rad
+constexpr int kDelay = 10;       // control periods
 
 plant::Model one_joint() {
   plant::ModelDescription d;

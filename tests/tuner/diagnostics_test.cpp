@@ -30,7 +30,8 @@ TEST(Diagnostics, BoundProximityIsMeasuredInLogSpaceForLogScaledParameters) {
   EXPECT_TRUE(pos[0].near_bound);
   EXPECT_TRUE(pos[1].near_bound);
   EXPECT_NEAR(pos[1].position, (std::log10(97.0) + 2.0) / 4.0, 1e-12);
-  EXPECT_FALSE(parameter_positions(b, {"alpha", "k"}, Eigen::Vector2d(0.7, 90.0), th)[1].near_bound);
+  EXPECT_FALSE(
+      parameter_positions(b, {"alpha", "k"}, Eigen::Vector2d(0.7, 90.0), th)[1].near_bound);
   pos = parameter_positions(b, {"alpha", "k"}, Eigen::Vector2d(0.99, 50.0), th);
   EXPECT_FALSE(pos[0].near_bound);
   EXPECT_FALSE(pos[1].near_bound);
@@ -38,7 +39,8 @@ TEST(Diagnostics, BoundProximityIsMeasuredInLogSpaceForLogScaledParameters) {
   pos = parameter_positions(b, {"alpha", "k"}, Eigen::Vector2d(0.502, 1.05e-2), th);
   EXPECT_TRUE(pos[0].near_bound);
   EXPECT_TRUE(pos[1].near_bound);
-  EXPECT_FALSE(parameter_positions(b, {"alpha", "k"}, Eigen::Vector2d(0.7, 1.1e-2), th)[1].near_bound);
+  EXPECT_FALSE(
+      parameter_positions(b, {"alpha", "k"}, Eigen::Vector2d(0.7, 1.1e-2), th)[1].near_bound);
 }
 
 TEST(Diagnostics, FlagsFollowTheirThresholdsAndPassOnlyWithoutWarnings) {

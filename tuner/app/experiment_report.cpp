@@ -272,8 +272,7 @@ results::svg::Plot bars_plot(const ExperimentRun& run, const jobs::ExperimentPlo
   const double nv = static_cast<double>(run.variants.size());
   // Every group named under its bars; every variant in the legend once (at its first bar).
   for (size_t g = 0; g < p.scenarios.size(); ++g)
-    plot.x.categories.emplace_back(static_cast<double>(g) * (nv + 1.0) + 0.5 * nv,
-                                   p.scenarios[g]);
+    plot.x.categories.emplace_back(static_cast<double>(g) * (nv + 1.0) + 0.5 * nv, p.scenarios[g]);
   std::vector<bool> in_legend(run.variants.size(), false);
   bool paper_in_legend = false;
   // Bars start at 0 (linear) or a decade below the smallest value (log).
@@ -323,8 +322,8 @@ results::svg::Plot bars_plot(const ExperimentRun& run, const jobs::ExperimentPlo
   // legend lists every variant of the experiment.
   for (size_t i = 0; i < run.variants.size(); ++i)
     if (!in_legend[i])
-      plot.bands.push_back({run.variants[i].name + " (no value)", {}, {}, {}, pal[i % pal.size()],
-                            0.55});
+      plot.bands.push_back(
+          {run.variants[i].name + " (no value)", {}, {}, {}, pal[i % pal.size()], 0.55});
   plot.x.min = -0.5;
   plot.x.max = static_cast<double>(p.scenarios.size()) * (nv + 1.0) - 0.5;
   return plot;

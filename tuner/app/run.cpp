@@ -189,8 +189,8 @@ int run_job(const RunOptions& opt) {
     for (const auto& c : completed) {
       const json& d = c.value("diagnostics", json());
       if (!d.is_object()) continue;
-      const std::string who =
-          c["optimizer"].get<std::string>() + " seed " + std::to_string(c["seed"].get<std::uint64_t>());
+      const std::string who = c["optimizer"].get<std::string>() + " seed " +
+                              std::to_string(c["seed"].get<std::uint64_t>());
       if (d.value("pass", false) && d["flags"].empty()) {
         std::cout << "ok: " << who << ": the tuned gains pass every deployability check\n";
         continue;

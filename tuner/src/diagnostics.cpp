@@ -58,8 +58,8 @@ std::vector<ParameterPosition> parameter_positions(const Bounds& b,
   std::vector<ParameterPosition> out;
   for (int j = 0; j < b.dimension(); ++j) {
     ParameterPosition p;
-    p.name = j < static_cast<int>(names.size()) ? names[static_cast<size_t>(j)] : "x" +
-                                                                                      std::to_string(j);
+    p.name = j < static_cast<int>(names.size()) ? names[static_cast<size_t>(j)]
+                                                : "x" + std::to_string(j);
     p.value = x(j);
     p.lower = b.lower(j);
     p.upper = b.upper(j);
@@ -76,8 +76,7 @@ std::vector<ParameterPosition> parameter_positions(const Bounds& b,
 
 void add_flags(Diagnostics* d) {
   const DiagnosticThresholds& th = d->thresholds;
-  auto flag = [&](const char* severity, const char* code, std::string message,
-                  std::string advice) {
+  auto flag = [&](const char* severity, const char* code, std::string message, std::string advice) {
     d->flags.push_back({severity, code, std::move(message), std::move(advice)});
   };
   for (const ParameterPosition& p : d->parameters) {
@@ -125,19 +124,19 @@ void add_flags(Diagnostics* d) {
   // Not-excited terms: a warning when no tuning scenario excites the term, else info.
   std::vector<std::string> excited_somewhere, unexcited;
   for (const ScenarioDiagnostics& s : d->scenarios) {
-    const std::string where = std::string(s.held_out ? "held-out" : "tuning") + " scenario \"" +
-                              s.scenario + "\"";
+    const std::string where =
+        std::string(s.held_out ? "held-out" : "tuning") + " scenario \"" + s.scenario + "\"";
     if (!s.completed)
-      flag("warning", "failed", "the tuned gains' rollout on " + where + " stopped early (" +
-                                    s.stop_reason + ")",
+      flag("warning", "failed",
+           "the tuned gains' rollout on " + where + " stopped early (" + s.stop_reason + ")",
            "the gains are not safe there: add that scenario to the tuning scenarios or narrow "
            "the bounds");
     for (const ChannelDiagnostics& c : s.channels) {
       if (c.saturation_fraction > th.saturation)
         flag("warning", "saturation",
              c.channel + " is at its torque limit " + pct(c.saturation_fraction) +
-                 " of the time on " + where + " (limit " + pct(th.saturation) +
-                 "; peak command " + g3(c.peak_ratio) + " x the limit)",
+                 " of the time on " + where + " (limit " + pct(th.saturation) + "; peak command " +
+                 g3(c.peak_ratio) + " x the limit)",
              "raise objective.penalties.saturation, lower the gain bounds, or soften the "
              "reference (reference.base.max_acceleration)");
       if (c.reversal_fraction > th.reversal)
@@ -175,13 +174,14 @@ void add_flags(Diagnostics* d) {
       else
         somewhere = true;
     }
-    flag(somewhere ? "info" : "warning", "not_excited",
-         m + " is not excited on tuning scenario(s) " + where + ": the reference controller's " +
-             "value there is at most " + g3(std::abs(ref)) + ", below the floor " + g3(floor) +
-             (somewhere ? " there (other tuning scenarios excite it)" : " on every tuning scenario"),
-         somewhere ? "nothing to do if that is expected; the term costs its value / floor there"
-                   : "the term measures nothing the tuning scenarios provoke: add a scenario that "
-                     "excites it (side wind or a curved path for lateral errors) or drop it");
+    flag(
+        somewhere ? "info" : "warning", "not_excited",
+        m + " is not excited on tuning scenario(s) " + where + ": the reference controller's " +
+            "value there is at most " + g3(std::abs(ref)) + ", below the floor " + g3(floor) +
+            (somewhere ? " there (other tuning scenarios excite it)" : " on every tuning scenario"),
+        somewhere ? "nothing to do if that is expected; the term costs its value / floor there"
+                  : "the term measures nothing the tuning scenarios provoke: add a scenario that "
+                    "excites it (side wind or a curved path for lateral errors) or drop it");
   }
 }
 
@@ -299,17 +299,14 @@ json Diagnostics::to_json() const {
   }
   json flags_json = json::array();
   for (const DiagnosticFlag& f : flags)
-    flags_json.push_back({{"severity", f.severity},
-                          {"code", f.code},
-                          {"message", f.message},
-                          {"advice", f.advice}});
+    flags_json.push_back(
+        {{"severity", f.severity}, {"code", f.code}, {"message", f.message}, {"advice", f.advice}});
   json terms_json = json::array();
   for (const auto& [metric, weight] : terms)
     terms_json.push_back({{"metric", metric}, {"weight", weight}});
   json penalties_json = json::array();
   for (const Penalty& p : penalties)
-    penalties_json.push_back(
-        {{"name", p.name}, {"threshold", p.threshold}, {"weight", p.weight}});
+    penalties_json.push_back({{"name", p.name}, {"threshold", p.threshold}, {"weight", p.weight}});
   return json{{"pass", pass()},
               {"reference_controller", reference_controller},
               {"terms", terms_json},

@@ -448,8 +448,7 @@ std::vector<ScenarioScore> Evaluator::score_with(
       // What rollout_prepared() does without a caller trace, keeping the per-thread metric rows
       // long enough to read the actuator figures off them.
       thread_local Trace rows;
-      RolloutRun r(plants[u], controller, params, d, impl_->reference, pb.simulation, rows,
-                   false);
+      RolloutRun r(plants[u], controller, params, d, impl_->reference, pb.simulation, rows, false);
       r.advance(rollout_samples(pb.simulation));
       sc.result = r.finish();
       if (channels) (*channels)[u] = channel_diagnostics(rows, plants[u]);

@@ -326,8 +326,7 @@ std::size_t reversal_count(std::span<const double> tau, double deadband) {
   std::size_t reversals = 0;
   for (std::size_t k = 1; k + 1 < tau.size(); ++k) {
     const double d0 = tau[k] - tau[k - 1], d1 = tau[k + 1] - tau[k];
-    if (std::abs(d0) > deadband && std::abs(d1) > deadband && (d0 < 0.0) != (d1 < 0.0))
-      ++reversals;
+    if (std::abs(d0) > deadband && std::abs(d1) > deadband && (d0 < 0.0) != (d1 < 0.0)) ++reversals;
   }
   return reversals;
 }

@@ -62,8 +62,8 @@ bool ObjectiveSpec::IsValid(std::string* why) const {
   }
   {
     const NormalisationFloors& f = floors;
-    const std::pair<const char*, double> fl[] = {{"length", f.length}, {"angle", f.angle},
-                                                 {"time", f.time},     {"torque", f.torque},
+    const std::pair<const char*, double> fl[] = {{"length", f.length},   {"angle", f.angle},
+                                                 {"time", f.time},       {"torque", f.torque},
                                                  {"percent", f.percent}, {"fraction", f.fraction}};
     for (const auto& [n, v] : fl)
       if (!(v > 0.0 && std::isfinite(v)))
@@ -91,7 +91,8 @@ double hinge_penalty(const HingePenalty& p, double v) {
 namespace {
 
 bool ends_with(const std::string& s, std::string_view suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+  return s.size() >= suffix.size() &&
+         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 bool starts_with(const std::string& s, std::string_view prefix) {
   return s.compare(0, prefix.size(), prefix) == 0;

@@ -267,7 +267,7 @@ class BoundedCostRun {
     double b;
     if (sc.run->running()) {
       b = scenario_cost_lower_bound(objective_, acc_[u].update(sc.run->trace()), sc.reference,
-                                      settings_.duration);
+                                    settings_.duration);
     } else {
       (*results_)[u] = sc.run->finish();
       b = scenario_cost(objective_, (*results_)[u], sc.reference, settings_.duration);

@@ -12,9 +12,9 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <optional>
-#include <limits>
 #include <string>
 #include <vector>
 
@@ -114,9 +114,9 @@ struct ObjectiveSpec {
   ControllerSpec reference_controller;  ///< default "pid"; every parameter fixed (tuned false)
   Aggregation aggregation = Aggregation::kMean;
   double cvar_level = 0.8;
-  Penalty chattering{};             ///< off by default
-  Penalty saturation{0.02, 1.0};     ///< on by default: 2 % of the time at a limit
-  Penalty reversal{0.1, 1.0};        ///< on by default: 10 % of the steps reverse the torque
+  Penalty chattering{};           ///< off by default
+  Penalty saturation{0.02, 1.0};  ///< on by default: 2 % of the time at a limit
+  Penalty reversal{0.1, 1.0};     ///< on by default: 10 % of the steps reverse the torque
   Floors floors{};
   double failure_penalty = 100.0;
 };

@@ -73,8 +73,7 @@ void quantise_angles(const Model& model, const Sensing& sensing, VecQ& q);
 /// constructor.
 class ActuatorChain {
  public:
-  ActuatorChain(const Model& model, const Actuation& actuation, double control_period,
-                double dt);
+  ActuatorChain(const Model& model, const Actuation& actuation, double control_period, double dt);
   /// Control step k (k = 0, 1, ... in order): takes the controller's command (nv).
   void command(const VecV& tau_cmd);
   /// After one plant substep of dt: advances the lag.
@@ -87,12 +86,12 @@ class ActuatorChain {
   const Model& model_;
   bool ideal_;
   double T_;
-  std::vector<double> decay_;         // e^(-dt/Ta) per channel (0: no lag)
-  std::vector<double> rate_step_;     // rate_limit T per channel
-  std::vector<int> delay_;            // per channel
-  int depth_ = 1;                     // ring buffer length (max delay + 1)
-  std::vector<double> ring_;          // depth_ x nv, rate-limited commands
-  int k_ = 0;                         // commands taken
+  std::vector<double> decay_;          // e^(-dt/Ta) per channel (0: no lag)
+  std::vector<double> rate_step_;      // rate_limit T per channel
+  std::vector<int> delay_;             // per channel
+  int depth_ = 1;                      // ring buffer length (max delay + 1)
+  std::vector<double> ring_;           // depth_ x nv, rate-limited commands
+  int k_ = 0;                          // commands taken
   VecV limited_, target_, delivered_;  // r_k, u_k, tau
 };
 

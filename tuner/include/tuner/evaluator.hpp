@@ -172,10 +172,10 @@ class Evaluator {
   /// (run, batch); returns per-scenario details and the aggregate in *aggregate.
   /// channels (optional): per scenario, the actuator figures of its rollout
   /// (channel_diagnostics(), from the rollout's own metric rows: no trace is kept).
-  std::vector<ScenarioScore> score(const controllers::Params& params,
-                                   const std::vector<Scenario>& scenarios, std::uint64_t run,
-                                   std::uint64_t batch, double* aggregate,
-                                   std::vector<std::vector<ChannelDiagnostics>>* channels = nullptr);
+  std::vector<ScenarioScore> score(
+      const controllers::Params& params, const std::vector<Scenario>& scenarios, std::uint64_t run,
+      std::uint64_t batch, double* aggregate,
+      std::vector<std::vector<ChannelDiagnostics>>* channels = nullptr);
   /// The same for the reference controller with its default gains (costs under this objective,
   /// normalised by its own values from the normalisation draws, so 1 per excited term when the
   /// draws are the same). Throws std::logic_error when the objective does not normalise.

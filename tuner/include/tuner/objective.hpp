@@ -73,11 +73,11 @@ struct ObjectiveSpec {
   std::vector<ObjectiveTerm> terms{{"joint_rmse", 1.0}, {"lateral_rmse", 1.0}};
   bool normalise = true;  ///< divide each term by the reference controller's value
   Aggregation aggregation = Aggregation::kMean;
-  double cvar_level = 0.8;         ///< in (0, 1): CVaR averages the worst (1 - level) of scenarios
-  HingePenalty chattering{};                 ///< on Metrics::chattering (N m/s); off
-  HingePenalty saturation{0.02, 1.0};        ///< on Metrics::saturation_fraction (-)
-  HingePenalty reversal{0.1, 1.0};           ///< on Metrics::reversal_fraction (-)
-  double failure_penalty = 100.0;            ///< P > 0
+  double cvar_level = 0.8;    ///< in (0, 1): CVaR averages the worst (1 - level) of scenarios
+  HingePenalty chattering{};  ///< on Metrics::chattering (N m/s); off
+  HingePenalty saturation{0.02, 1.0};  ///< on Metrics::saturation_fraction (-)
+  HingePenalty reversal{0.1, 1.0};     ///< on Metrics::reversal_fraction (-)
+  double failure_penalty = 100.0;      ///< P > 0
   NormalisationFloors floors{};
 
   /// Names the field, its value and the rule on failure (e.g. "terms[1].metric: unknown ...").

@@ -141,17 +141,17 @@ using TraceRows = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::R
 struct Trace {
   int samples = 0;
   int nq = 0, nv = 0;
-  std::vector<double> t;           ///< s
-  TraceRows q;                     ///< nq: true coordinates
-  TraceRows eta;                   ///< nv: true velocities
-  TraceRows base_ref;              ///< 3: x_r (m), y_r (m), heading_r (rad)
-  TraceRows q_ref, qd_ref;         ///< nv: channel references used (wheels: outer loop)
-  TraceRows error;                 ///< nv: q_ref - q (true state), rad
+  std::vector<double> t;    ///< s
+  TraceRows q;              ///< nq: true coordinates
+  TraceRows eta;            ///< nv: true velocities
+  TraceRows base_ref;       ///< 3: x_r (m), y_r (m), heading_r (rad)
+  TraceRows q_ref, qd_ref;  ///< nv: channel references used (wheels: outer loop)
+  TraceRows error;          ///< nv: q_ref - q (true state), rad
   /// nv: commanded torque, and the torque the joints receive at t_k (saturated; after the
   /// actuator chain), N m
   TraceRows tau_cmd, tau_applied;
-  TraceRows sliding;               ///< nv: s (sliding-mode controllers), else 0
-  TraceRows compensation;          ///< nv: RBF f_hat or NDOBC d_hat, N m
+  TraceRows sliding;                               ///< nv: s (sliding-mode controllers), else 0
+  TraceRows compensation;                          ///< nv: RBF f_hat or NDOBC d_hat, N m
   std::vector<double> base_speed, base_speed_ref;  ///< m/s (true forward speed, reference)
   std::vector<double> base_error;                  ///< m, |p - p_ref|
   std::vector<double> along_track, lateral;        ///< m, tuner::path_errors (filled at the end)
@@ -200,7 +200,7 @@ struct Metrics {
   /// Max over channels of tuner::reversal_fraction of tau_applied with the deadband
   /// kReversalDeadband times the channel's torque limit (1e-6 N m without a limit); -.
   double reversal_fraction = 0;
-  double duration = 0;             ///< s simulated
+  double duration = 0;  ///< s simulated
 
   /// (name, value) pairs in a fixed order.
   std::vector<std::pair<std::string, double>> to_map() const;
