@@ -113,11 +113,13 @@ Comparison compare_records(const std::vector<std::pair<std::string, json>>& reco
     const json::json_pointer b("/job_resolved/budget/evaluations");
     return record.contains(b) ? record[b].dump() : std::string("?");
   };
-  std::vector<std::string> problems;  // distinct problems, in order of first appearance
+  // Distinct problems in order of first appearance, with their job names.
+  std::vector<std::pair<std::string, std::string>> problems;
   for (const auto& [label, record] : records) {
     const std::string pr = problem_of(record);
-    if (std::find(problems.begin(), problems.end(), pr) != problems.end()) continue;
-    problems.push_back(pr);
+    if (std::any_of(problems.begin(), problems.end(), [&](const auto& p) { return p.first == pr; }))
+      continue;
+    problems.emplace_back(pr, name_of(record));
     if (problems.size() > 1 && !options.allow_mixed)
       throw std::invalid_argument(
           "compare: " + label + " comes from job '" + name_of(record) + "' (budget " +
@@ -130,11 +132,10 @@ Comparison compare_records(const std::vector<std::pair<std::string, json>>& reco
   auto group_of = [&](const json& record) {
     const std::string pr = problem_of(record), n = name_of(record);
     int same_name = 0, index = 0;
-    for (size_t k = 0; k < problems.size(); ++k) {
-      const json j = json::parse(problems[k]);
-      if (j.value("name", std::string("?")) != n) continue;
+    for (const auto& [problem, name] : problems) {
+      if (name != n) continue;
       ++same_name;
-      if (problems[k] == pr) index = same_name;
+      if (problem == pr) index = same_name;
     }
     return same_name > 1 ? n + "#" + std::to_string(index) : n;
   };
@@ -153,11 +154,11 @@ Comparison compare_records(const std::vector<std::pair<std::string, json>>& reco
       }
     }
     penalty = std::min(penalty, record_failure_penalty(record));
+    const std::string group = mixed ? " [" + group_of(record) + "]" : "";
     for (const auto& r : record.at("runs")) {
       ComparedRun run;
       run.source = label;
-      run.optimizer = r.value("optimizer", std::string("?"));
-      if (mixed) run.optimizer += " [" + group_of(record) + "]";
+      run.optimizer = r.value("optimizer", std::string("?")) + group;
       run.seed = r.value("seed", std::uint64_t{0});
       const json s = r.value("summary", json::object());
       const double tuning = record_number(r.value("tuning_cost", json()));
