@@ -224,8 +224,10 @@ std::unique_ptr<ControllerState> AukfNmpcController::create_state(const Params& 
     w.q_yaw_rate = v[static_cast<size_t>(idx_q_w_)];
     w.r_accel = v[static_cast<size_t>(idx_r_a_)];
     w.r_angular_accel = v[static_cast<size_t>(idx_r_alpha_)];
-    st->nmpc.configure(w, s.horizon, s.step, s.max_base_acceleration,
-                       s.max_base_angular_acceleration);
+    const Eigen::Vector2d physical = base_acceleration_limits(nominal_);
+    st->nmpc.configure(
+        w, s.horizon, s.step, s.max_base_acceleration > 0 ? s.max_base_acceleration : physical(0),
+        s.max_base_angular_acceleration > 0 ? s.max_base_angular_acceleration : physical(1));
   }
   return st;
 }

@@ -61,7 +61,7 @@ SmcController::SmcController(const plant::Model& nominal, const ControllerSettin
   idx_k_arm_ =
       add_parameter({"k_arm", "rad/s^2", "switching gain, arm joints", 200.0, 0.01, 1000.0, true});
   idx_phi_ = add_parameter(
-      {"phi", "rad/s", "boundary-layer width of sat/tanh switching", 1.0, 1e-4, 10.0, true});
+      {"phi", "rad/s", "boundary-layer width of sat/tanh switching", 1.0, 1e-4, 100.0, true});
   add_kanayama_parameters();
 }
 

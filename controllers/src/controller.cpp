@@ -72,6 +72,24 @@ FractionalSettings ControllerSettings::default_fractional_settings() {
   return f;
 }
 
+Eigen::Vector2d base_acceleration_limits(const plant::Model& nominal) {
+  if (nominal.fixed_base()) throw std::invalid_argument("base_acceleration_limits: fixed base");
+  plant::Data data(nominal);
+  const plant::VecQ q = plant::VecQ::Zero(nominal.nq());
+  const plant::MatV& M = plant::reduced_mass_matrix(nominal, data, q);
+  const double limit = nominal.torque_limits()(0);
+  // Wheel accelerations of the free base (arm held: its rows are not solved for).
+  const Eigen::Matrix2d Mw = M.topLeftCorner(2, 2);
+  const Eigen::Vector2d forward = Mw.ldlt().solve(Eigen::Vector2d(limit, limit));
+  const Eigen::Vector2d turn = Mw.ldlt().solve(Eigen::Vector2d(limit, -limit));
+  return {std::abs(plant::base_twist(nominal, forward(0), forward(1))(0)),
+          std::abs(plant::base_twist(nominal, turn(0), turn(1))(1))};
+}
+
+double RbfOptions::max_compensation(double inertia) const {
+  return inertia * output_scale * weight_norm_bound * std::sqrt(static_cast<double>(hidden));
+}
+
 bool ControllerSettings::IsValid(std::string* why) const {
   if (!positive_finite(control_period)) {
     return fail(why, "control_period", control_period, "must be finite and > 0");
@@ -129,8 +147,6 @@ bool ControllerSettings::IsValid(std::string* why) const {
       {"mpc.max_speed_correction", mpc.max_speed_correction},
       {"mpc.max_yaw_rate_correction", mpc.max_yaw_rate_correction},
       {"mpc.max_joint_acceleration", mpc.max_joint_acceleration},
-      {"mpc.max_base_acceleration", mpc.max_base_acceleration},
-      {"mpc.max_base_angular_acceleration", mpc.max_base_angular_acceleration},
       {"aukf.position_noise", aukf.position_noise},
       {"aukf.heading_noise", aukf.heading_noise},
       {"aukf.wheel_rate_noise", aukf.wheel_rate_noise},
@@ -138,6 +154,12 @@ bool ControllerSettings::IsValid(std::string* why) const {
       {"aukf.joint_rate_noise", aukf.joint_rate_noise}};
   for (const auto& [name, value] : mpc_positive) {
     if (!positive_finite(value)) return fail(why, name, value, "must be finite and > 0");
+  }
+  for (const auto& [name, value] :
+       {std::pair<const char*, double>{"mpc.max_base_acceleration", mpc.max_base_acceleration},
+        {"mpc.max_base_angular_acceleration", mpc.max_base_angular_acceleration}}) {
+    if (!(value >= 0) || !std::isfinite(value))
+      return fail(why, name, value, "must be finite and >= 0 (0: the wheel torque limits' bound)");
   }
   if (mpc.qp_max_iterations < 1) {
     return fail(why, "mpc.qp_max_iterations", mpc.qp_max_iterations, "must be an integer >= 1");

@@ -1,16 +1,30 @@
 #include "controllers/fosmc.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "plant/dynamics.hpp"
 
 namespace controllers {
 
+// Integral term of the reaching law (fosmc.hpp, "Integral action"): z_c <- z_c + T s_c,
+// returns ki z_c with z_c clamped so that |Mbar_nom,cc ki z_c| <= the channel's torque limit.
+double FosmcController::integral_reaching(FosmcChannel& ch, double s, double ki, double inertia,
+                                          double torque_limit) const {
+  ch.integral_s += settings_.control_period * s;
+  if (torque_limit < std::numeric_limits<double>::infinity()) {
+    const double bound = torque_limit / (inertia * ki);
+    ch.integral_s = std::clamp(ch.integral_s, -bound, bound);
+  }
+  return ki * ch.integral_s;
+}
+
 FosmcController::FosmcController(const plant::Model& nominal, const ControllerSettings& settings)
     : Controller("fosmc", nominal, settings) {
   idx_alpha_ = add_parameter(
-      {"alpha", "-", "fractional order of the surface and reaching law", 0.8, 0.5, 1.0, false});
+      {"alpha", "-", "fractional order of the surface and reaching law", 0.8, 0.1, 1.0, false});
   if (!nominal.fixed_base()) {
     idx_lambda_wheel_ =
         add_parameter({"lambda_wheel", "1/s^(2-alpha)",
@@ -20,12 +34,18 @@ FosmcController::FosmcController(const plant::Model& nominal, const ControllerSe
                        0.01, 1000.0, true});
   }
   idx_lambda_arm_ =
-      add_parameter({"lambda_arm", "1/s^(2-alpha)", "sliding-surface gain of the arm joints", 20.0,
+      add_parameter({"lambda_arm", "1/s^(2-alpha)", "sliding-surface gain of the arm joints", 5.0,
                      0.1, 500.0, true});
   idx_k_arm_ = add_parameter(
-      {"k_arm", "rad/s^(1+alpha)", "switching gain of the arm joints", 200.0, 0.01, 1000.0, true});
+      {"k_arm", "rad/s^(1+alpha)", "switching gain of the arm joints", 50.0, 0.01, 1000.0, true});
   idx_phi_ = add_parameter(
-      {"phi", "rad/s", "boundary-layer width of sat/tanh switching", 1.0, 1e-4, 10.0, true});
+      {"phi", "rad/s", "boundary-layer width of sat/tanh switching", 1.0, 1e-4, 100.0, true});
+  // Integral action on the arm joints only: the wheel channels follow the rate reference of
+  // the outer loop, whose pose feedback already integrates them (fosmc.hpp).
+  if (settings.integral_action) {
+    idx_ki_arm_ = add_parameter({"ki_arm", "1/s^2", "integral gain of the reaching law, arm joints",
+                                 1000.0, 0.01, 1e5, true});
+  }
   add_kanayama_parameters();
 }
 
@@ -163,6 +183,10 @@ void FosmcController::control_law(ControllerState& base, const ControlInput& in,
     // Fractional reaching law (seed eq. 3): s_dot = -RL D^(1-alpha)(k switch(s)).
     ch.reaching_value = ch.reaching.step(k_eff * switching(settings_.switching, s, phi));
     st.accel(c) = st.qdd_ref(c) + surface_rate + ch.reaching_value;
+    if (settings_.integral_action && !wheel) {
+      const double ki = v[static_cast<size_t>(idx_ki_arm_)];
+      st.accel(c) += integral_reaching(ch, s, ki, M(c, c), nominal_.torque_limits()(c));
+    }
   }
   // Mbar_nom a + h_nom in one Newton-Euler pass (no separate h and no dense M a product).
   tau = plant::inverse_dynamics(nominal_, st.nominal_data, in.q, in.eta, st.accel);

@@ -238,6 +238,68 @@ FractionalSettings parse_fractional_settings(const json& f, const std::string& p
   return s;
 }
 
+json controller_settings_json(const ControllerSettings& s) {
+  const RbfOptions& r = s.rbf;
+  const FractionalSettings& f = s.fractional;
+  const MpcSettings& m = s.mpc;
+  const AukfSettings& k = s.aukf;
+  static constexpr const char* kFeedforward[] = {"none", "gravity", "nominal"};
+  json out = {
+      {"rbf",
+       {{"enabled", r.enabled},
+        {"input", r.input == RbfInput::kErrorAndRate ? "error_and_rate" : "sliding_variable"},
+        {"hidden", r.hidden},
+        {"learning_rate", r.learning_rate},
+        {"leakage", r.leakage},
+        {"weight_norm_bound", r.weight_norm_bound},
+        {"input_scale", r.input_scale},
+        {"output_scale", r.output_scale},
+        {"centre_span", r.centre_span},
+        {"width", r.width},
+        {"scales_switching_gain", r.scales_switching_gain}}},
+      {"surface", s.surface == SlidingSurface::kSeed ? "seed" : "integral"},
+      {"integral_action", s.integral_action},
+      {"switching", to_string(s.switching) == "sign" ? "sgn" : to_string(s.switching)},
+      {"fractional",
+       {{"method", method_name(f.method)},
+        {"memory_length", f.memory_length},
+        {"omega_low", f.omega_low},
+        {"omega_high", f.omega_high},
+        {"order", f.oustaloup_order},
+        {"soe_tolerance", f.soe_tolerance}}},
+      {"friction_compensation", s.friction_compensation},
+      {"wheel_acceleration", s.wheel_acceleration == WheelAccelerationReference::kFiniteDifference
+                                 ? "finite_difference"
+                                 : "feedforward"},
+      {"feedforward", kFeedforward[static_cast<int>(s.pid_feedforward)]},
+      {"mpc",
+       {{"horizon", m.horizon},
+        {"step", m.step},
+        {"qp_max_iterations", m.qp_max_iterations},
+        {"gauss_newton_iterations", m.gauss_newton_iterations},
+        {"max_speed_correction", m.max_speed_correction},
+        {"max_yaw_rate_correction", m.max_yaw_rate_correction},
+        {"max_joint_acceleration", m.max_joint_acceleration},
+        {"max_base_acceleration", m.max_base_acceleration},
+        {"max_base_angular_acceleration", m.max_base_angular_acceleration}}},
+      {"aukf",
+       {{"adaptive", k.adaptive},
+        {"forgetting", k.forgetting},
+        {"position_noise", k.position_noise},
+        {"heading_noise", k.heading_noise},
+        {"wheel_rate_noise", k.wheel_rate_noise},
+        {"joint_angle_noise", k.joint_angle_noise},
+        {"joint_rate_noise", k.joint_rate_noise},
+        {"noise_floor_ratio", k.noise_floor_ratio}}}};
+  for (const auto& [key, table] :
+       {std::pair<const char*, const std::vector<int>*>{"fuzzy_kp_rules", &s.fuzzy_kp_rules},
+        {"fuzzy_ki_rules", &s.fuzzy_ki_rules},
+        {"fuzzy_kd_rules", &s.fuzzy_kd_rules}})
+    if (!table->empty()) out[key] = *table;
+  if (!s.constant_torque.empty()) out["torque"] = s.constant_torque;
+  return out;
+}
+
 ControllerSettings parse_controller_settings(const json& s, double control_period,
                                              const std::string& pointer) {
   ControllerSettings out;
@@ -246,9 +308,9 @@ ControllerSettings parse_controller_settings(const json& s, double control_perio
   if (s.is_null()) return out;
   if (!s.is_object()) bad(pointer, "must be an object" + got(s));
   only_keys(s,
-            {"rbf", "surface", "switching", "fractional", "friction_compensation",
-             "wheel_acceleration", "feedforward", "fuzzy_kp_rules", "fuzzy_ki_rules",
-             "fuzzy_kd_rules", "torque", "mpc", "aukf"},
+            {"rbf", "surface", "integral_action", "switching", "fractional",
+             "friction_compensation", "wheel_acceleration", "feedforward", "fuzzy_kp_rules",
+             "fuzzy_ki_rules", "fuzzy_kd_rules", "torque", "mpc", "aukf"},
             pointer);
   if (s.contains("rbf")) {
     const json& rbf = s["rbf"];
@@ -286,6 +348,8 @@ ControllerSettings parse_controller_settings(const json& s, double control_perio
     out.surface = choice_at(s, "surface", {"integral", "seed"}, pointer) == 1
                       ? SlidingSurface::kSeed
                       : SlidingSurface::kFractionalIntegral;
+  if (s.contains("integral_action"))
+    out.integral_action = boolean_at(s, "integral_action", pointer);
   if (s.contains("switching")) {
     static constexpr SwitchingFunction kByIndex[] = {
         SwitchingFunction::kSign, SwitchingFunction::kSign, SwitchingFunction::kSat,

@@ -70,7 +70,7 @@ MpcSmcController::MpcSmcController(const plant::Model& nominal, const Controller
   idx_k_arm_ = add_parameter(
       {"k_arm", "rad/s^2", "integral-sliding-mode gain, arm joints", 200.0, 0.01, 1000.0, true});
   idx_phi_ = add_parameter(
-      {"phi", "rad/s", "boundary-layer width of sat/tanh switching", 1.0, 1e-4, 10.0, true});
+      {"phi", "rad/s", "boundary-layer width of sat/tanh switching", 1.0, 1e-4, 100.0, true});
 }
 
 std::unique_ptr<ControllerState> MpcSmcController::create_state(const Params& p) const {

@@ -1,6 +1,7 @@
 #include "controllers/runtime.hpp"
 
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -20,11 +21,18 @@ double rounded(double v, GainPrecision precision) {
   return precision == GainPrecision::kFloat32 ? static_cast<double>(static_cast<float>(v)) : v;
 }
 
+// The shortest of 15, 16 or 17 significant digits that reads back as v (0.1, not
+// 0.10000000000000001).
 std::string number(double v) {
-  std::ostringstream os;
-  os.precision(17);
-  os << v;
-  return os.str();
+  std::string out;
+  for (int digits = 15; digits <= 17; ++digits) {
+    std::ostringstream os;
+    os.precision(digits);
+    os << v;
+    out = os.str();
+    if (std::strtod(out.c_str(), nullptr) == v) break;
+  }
+  return out;
 }
 
 std::string parameter_list(const Controller& c) {

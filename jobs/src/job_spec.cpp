@@ -107,7 +107,8 @@ ControllerSpec resolve_controller(const json& c, const std::string& default_type
 json controller_to_json(const ControllerSpec& c, bool tuning) {
   json j;
   j["type"] = c.type;
-  j["settings"] = c.settings;
+  // Every structure setting explicit (the control period does not appear in the settings).
+  j["settings"] = controllers::controller_settings_json(controller_settings(c.settings, 1e-3));
   json params = json::object();
   for (const auto& p : c.parameters) {
     if (tuning) {
@@ -146,8 +147,11 @@ std::string to_string(plant::Wind::Profile p) {
   return "one_minus_cosine";
 }
 
-// Actuation / sensing: the given fields of `j` over `base` (the job's, or the defaults).
+// Actuation / sensing: the given fields of `j` over `base` (the job's, or the defaults); a
+// "preset" replaces the base first ("typical" or "ideal").
 plant::Actuation parse_actuation(const json& j, plant::Actuation a) {
+  if (has(j, "preset"))
+    a = str(j, "preset", "typical") == "ideal" ? plant::Actuation{} : plant::Actuation::typical();
   for (auto [name, spec] :
        {std::pair<const char*, plant::ActuatorSpec*>{"wheels", &a.wheels}, {"joints", &a.joints}}) {
     const json& g = sub(j, name);
@@ -159,12 +163,15 @@ plant::Actuation parse_actuation(const json& j, plant::Actuation a) {
 }
 
 plant::Sensing parse_sensing(const json& j, plant::Sensing s) {
+  if (has(j, "preset"))
+    s = str(j, "preset", "typical") == "ideal" ? plant::Sensing{} : plant::Sensing::typical();
   for (auto [name, spec] :
        {std::pair<const char*, plant::SensorSpec*>{"wheels", &s.wheels}, {"joints", &s.joints}}) {
     const json& g = sub(j, name);
     spec->delay = integer(g, "delay", spec->delay);
     spec->counts_per_revolution = num(g, "counts_per_revolution", spec->counts_per_revolution);
   }
+  if (has(j, "predict_delay")) s.predict_delay = j["predict_delay"].get<bool>();
   return s;
 }
 
@@ -183,6 +190,7 @@ json sensing_json(const plant::Sensing& s) {
   for (auto [name, spec] : {std::pair<const char*, const plant::SensorSpec*>{"wheels", &s.wheels},
                             {"joints", &s.joints}})
     j[name] = {{"delay", spec->delay}, {"counts_per_revolution", spec->counts_per_revolution}};
+  j["predict_delay"] = s.predict_delay;
   return j;
 }
 
@@ -242,6 +250,7 @@ ScenarioSpec parse_scenario(const json& s, const plant::Actuation& actuation,
   sc.variations.mass_scale = num(v, "mass_scale", 1.0);
   sc.variations.inertia_scale = num(v, "inertia_scale", 1.0);
   sc.variations.friction_scale = num(v, "friction_scale", 1.0);
+  sc.variations.traction_scale = num(v, "traction_scale", 1.0);
   if (has(s, "seed")) sc.seed = s["seed"].get<std::uint64_t>();
   return sc;
 }
@@ -280,7 +289,8 @@ json scenario_to_json(const ScenarioSpec& sc) {
   j["sensing"] = sensing_json(sc.sensing);
   j["variations"] = {{"mass_scale", sc.variations.mass_scale},
                      {"inertia_scale", sc.variations.inertia_scale},
-                     {"friction_scale", sc.variations.friction_scale}};
+                     {"friction_scale", sc.variations.friction_scale},
+                     {"traction_scale", sc.variations.traction_scale}};
   j["end_effector_force"] = to_json(env.end_effector_force);
   if (sc.seed) j["seed"] = *sc.seed;
   return j;
@@ -437,8 +447,8 @@ JobSpec parse(const json& job, const std::string& file) {
   spec.controller =
       resolve_controller(sub(job, "controller"), "fosmc", model, s.control_period, true);
 
-  spec.actuation = parse_actuation(sub(job, "actuation"), plant::Actuation{});
-  spec.sensing = parse_sensing(sub(job, "sensing"), plant::Sensing{});
+  spec.actuation = parse_actuation(sub(job, "actuation"), plant::Actuation::typical());
+  spec.sensing = parse_sensing(sub(job, "sensing"), plant::Sensing::typical());
   if (has(job, "scenarios")) {
     for (const auto& sc : job["scenarios"])
       spec.scenarios.push_back(parse_scenario(sc, spec.actuation, spec.sensing));

@@ -35,6 +35,24 @@ bool ActuatorSpec::IsValid(std::string* why) const {
   return true;
 }
 
+Actuation Actuation::typical() {
+  Actuation a;
+  a.wheels.time_constant = 1e-3;
+  a.wheels.delay = 1;
+  a.joints.time_constant = 5e-4;
+  a.joints.delay = 1;
+  return a;
+}
+
+Sensing Sensing::typical() {
+  Sensing s;
+  s.wheels.delay = 1;
+  s.wheels.counts_per_revolution = 4096;
+  s.joints.delay = 1;
+  s.joints.counts_per_revolution = 131072;
+  return s;
+}
+
 bool Actuation::IsValid(std::string* why) const {
   return prefixed(wheels.IsValid(why), why, "wheels") &&
          prefixed(joints.IsValid(why), why, "joints");

@@ -83,6 +83,10 @@ std::vector<ModelIssue> validate(const ModelDescription& d) {
     check_positive(out, "/base/wheel_spin_inertia", b.wheel_spin_inertia);
     check_nonnegative(out, "/base/motor_inertia", b.motor_inertia);
     check_positive(out, "/base/wheel_torque_limit", b.wheel_torque_limit);
+    check_positive(out, "/base/traction_coefficient", b.traction_coefficient);
+    if (!(b.drive_load_share > 0.0 && b.drive_load_share <= 1.0))
+      out.push_back(
+          {"/base/drive_load_share", "must be in (0, 1], got " + fmt(b.drive_load_share)});
     check_friction(out, "/base/wheel_friction", b.wheel_friction);
     check_nonnegative(out, "/base/frontal_area", b.frontal_area);
     check_nonnegative(out, "/base/drag_coefficient", b.drag_coefficient);

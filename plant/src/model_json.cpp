@@ -95,7 +95,8 @@ ModelDescription description_from_json(const json& j, const std::string& pointer
     if (r.object(b, p,
                  {"chassis_mass", "chassis_yaw_inertia", "com_offset", "wheel_radius", "half_track",
                   "wheel_mass", "wheel_spin_inertia", "motor_inertia", "wheel_torque_limit",
-                  "wheel_friction", "frontal_area", "drag_coefficient", "centre_of_pressure"})) {
+                  "traction_coefficient", "drive_load_share", "wheel_friction", "frontal_area",
+                  "drag_coefficient", "centre_of_pressure"})) {
       BaseParams& bp = d.base;
       r.number(b, "chassis_mass", p, &bp.chassis_mass);
       r.number(b, "chassis_yaw_inertia", p, &bp.chassis_yaw_inertia);
@@ -106,6 +107,8 @@ ModelDescription description_from_json(const json& j, const std::string& pointer
       r.number(b, "wheel_spin_inertia", p, &bp.wheel_spin_inertia);
       r.number(b, "motor_inertia", p, &bp.motor_inertia);
       r.number(b, "wheel_torque_limit", p, &bp.wheel_torque_limit);
+      r.number(b, "traction_coefficient", p, &bp.traction_coefficient);
+      r.number(b, "drive_load_share", p, &bp.drive_load_share);
       r.friction(b, "wheel_friction", p, &bp.wheel_friction);
       r.number(b, "frontal_area", p, &bp.frontal_area);
       r.number(b, "drag_coefficient", p, &bp.drag_coefficient);
@@ -239,6 +242,8 @@ json description_to_json(const ModelDescription& d) {
         {"wheel_spin_inertia", b.wheel_spin_inertia},
         {"motor_inertia", b.motor_inertia},
         {"wheel_torque_limit", b.wheel_torque_limit},
+        {"traction_coefficient", b.traction_coefficient},
+        {"drive_load_share", b.drive_load_share},
         {"wheel_friction", fr(b.wheel_friction)},
         {"frontal_area", b.frontal_area},
         {"drag_coefficient", b.drag_coefficient},

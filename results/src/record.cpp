@@ -78,25 +78,14 @@ json rbf_params_json(const controllers::RbfParams& rbf) {
           {"weights", weights}};
 }
 
-json controller_json(const controllers::Controller& controller, const json& job_settings) {
+json controller_json(const controllers::Controller& controller) {
   const auto& s = controller.settings();
   json params = json::array();
   for (const auto& p : controller.parameters()) params.push_back(param_info_json(p));
   const json fractional = controllers::fractional_settings_json(s.fractional);
-  const auto& r = s.rbf;
-  const json rbf = {{"enabled", r.enabled},
-                    {"input", r.input == controllers::RbfInput::kErrorAndRate ? "error_and_rate"
-                                                                              : "sliding_variable"},
-                    {"inputs", r.input == controllers::RbfInput::kErrorAndRate ? 2 : 1},
-                    {"hidden", r.hidden},
-                    {"learning_rate", r.learning_rate},
-                    {"leakage", r.leakage},
-                    {"weight_norm_bound", r.weight_norm_bound},
-                    {"input_scale", r.input_scale},
-                    {"output_scale", r.output_scale},
-                    {"centre_span", r.centre_span},
-                    {"width", r.width},
-                    {"scales_switching_gain", r.scales_switching_gain}};
+  const json settings = controllers::controller_settings_json(s);
+  json rbf = settings["rbf"];
+  rbf["inputs"] = s.rbf.input == controllers::RbfInput::kErrorAndRate ? 2 : 1;
   return {{"type", controller.type()},
           {"parameters", params},
           {"channels", channel_names(controller)},
@@ -104,7 +93,7 @@ json controller_json(const controllers::Controller& controller, const json& job_
           {"fractional", fractional},
           {"rbf_options", rbf},
           {"switching", controllers::to_string(s.switching)},
-          {"settings", job_settings}};
+          {"settings", settings}};
 }
 
 json campaign_record(const json& job_as_given, const json& job_resolved,

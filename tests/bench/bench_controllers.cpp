@@ -103,6 +103,30 @@ void rbf_fosmc_rollout(benchmark::State& st, plant::Integrator integrator) {
   st.counters["joint_rmse_default"] = rd.metrics.joint_rmse;
   st.counters["joint_rmse_full"] = rf.metrics.joint_rmse;
 }
+// The default RBF-FOSMC rollout through the ideal chain (range(0) = 0) and through the job's
+// default drives and sensors (range(0) = 1: plant::Actuation::typical(), Sensing::typical()).
+void BM_RbfFosmcRollout2sActuation(benchmark::State& st) {
+  controllers::ControllerSettings cs;
+  cs.rbf.enabled = true;
+  const auto c = controllers::make_controller("fosmc", model(), cs);
+  const controllers::Params p = c->default_params();
+  tuner::SimulationSettings sim;
+  tuner::Scenario sc;
+  if (st.range(0) == 1) {
+    sc.actuation = plant::Actuation::typical();
+    sc.sensing = plant::Sensing::typical();
+  }
+  const plant::Model truth = tuner::scenario_plant(model(), sc);
+  const tuner::PreparedReference ref =
+      tuner::prepare_reference(model(), tuner::default_reference(), sim);
+  tuner::Trace trace;
+  for (auto _ : st) {
+    const auto r = tuner::rollout_prepared(truth, *c, p, sc, ref, sim, &trace);
+    benchmark::DoNotOptimize(r.metrics.joint_rmse);
+  }
+}
+BENCHMARK(BM_RbfFosmcRollout2sActuation)->Unit(benchmark::kMillisecond)->Arg(0)->Arg(1);
+
 void BM_RbfFosmcRollout2sRk4(benchmark::State& st) {
   rbf_fosmc_rollout(st, plant::Integrator::kRk4);
 }

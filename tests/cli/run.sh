@@ -44,7 +44,7 @@ test "$(readlink "$tmp/runs/quickstart/latest")" = "$(basename "$folder")"
   python3 -c 'import json,sys; c=json.load(sys.stdin); n=sum(g["runs"] for g in c["optimizers"]); assert n == 1, c'
 # The trace CSV names its units.
 "$TUNER" simulate "$SRC/jobs/examples/quickstart.json" --gains "$folder/gains.json" --trace "$tmp/trace.csv" > /dev/null
-head -n 1 "$tmp/trace.csv" | grep -q '^time_s,x_m,y_m,phi_rad,.*,cmd_tau_R_Nm,.*,tau_3_Nm,lateral_error_m,ee_error_m$'
+head -n 1 "$tmp/trace.csv" | grep -q '^time_s,x_m,y_m,phi_rad,.*,cmd_tau_R_Nm,.*,tau_3_Nm,lateral_error_m,ee_error_m,traction_R,traction_L$'
 # tuner validate names an experiment file and points to tuner experiment.
 set +e
 "$TUNER" validate "$SRC/jobs/paper/ablation.json" 2> "$tmp/exp.err"

@@ -25,12 +25,12 @@ def resolve(node):
     return node
 
 checked, compared = [], 0
-def walk(node, value, path):
+def walk(node, value, path, skip=()):
     global compared
     node = resolve(node)
     for key, sub in node.get("properties", {}).items():
         sub_r = resolve(sub)
-        if not isinstance(value, dict) or key not in value:
+        if not isinstance(value, dict) or key not in value or key in skip:
             continue
         compact = isinstance(sub_r.get("default"), list) and any(
             isinstance(x, dict) for x in sub_r["default"])  # e.g. scenarios: resolved expands it
@@ -38,6 +38,11 @@ def walk(node, value, path):
         overridden = f"{path}/{key}" in ("/budget/evaluations", "/outputs/dir")
         if "default" in sub_r and not compact and not overridden:
             want, got = sub_r["default"], value[key]
+            # A switch that is also an object of options (settings.rbf: false, resolved as
+            # {"enabled": false, ...}): the switch's default decides "enabled".
+            switch = isinstance(want, bool) and isinstance(got, dict) and "enabled" in got
+            if switch:
+                got = got["enabled"]
             same = (abs(want - got) <= 1e-12 * max(1.0, abs(want))
                     if isinstance(want, (int, float)) and isinstance(got, (int, float))
                     and not isinstance(want, bool) else want == got)
@@ -47,7 +52,8 @@ def walk(node, value, path):
             for i, element in enumerate(value[key]):
                 walk(sub_r["items"], element, f"{path}/{key}/{i}")
         else:
-            walk(sub, value[key], f"{path}/{key}")
+            switch = isinstance(sub_r.get("default"), bool) and isinstance(value[key], dict)
+            walk(sub, value[key], f"{path}/{key}", ("enabled",) if switch else ())
 
 walk(schema, resolved, "")
 assert compared >= 80, compared

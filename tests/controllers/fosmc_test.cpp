@@ -12,6 +12,7 @@
 #include "controllers/controller.hpp"
 #include "plant/dynamics.hpp"
 #include "plant/integrator.hpp"
+#include "plant/kinematics.hpp"
 
 namespace {
 
@@ -73,6 +74,7 @@ TEST(FosmcTest, AlphaOneEqualsIntegerSmcOverClosedLoop) {
       ControllerSettings cs;
       cs.fractional.method = method;
       cs.switching = sw;
+      cs.integral_action = false;  // the SMC has none
       const auto fosmc = make_controller("fosmc", m, cs);
       const auto smc = make_controller("smc", m, cs);
       Params pf = fosmc->default_params(), ps = smc->default_params();
@@ -94,6 +96,7 @@ TEST(FosmcTest, FractionalTermsMatchClosedForms) {
   ControllerSettings cs;
   cs.fractional.memory_length = 0;  // full memory
   cs.switching = SwitchingFunction::kSign;
+  cs.integral_action = false;
   const auto c = make_controller("fosmc", m, cs);
   Params p = c->default_params();
   const double alpha = 0.6, lambda = 3.0, k = 7.0, e0 = 0.2;
@@ -122,6 +125,68 @@ TEST(FosmcTest, FractionalTermsMatchClosedForms) {
   for (int j = 0; j < m.nv(); ++j) a(j) = fs.channels[static_cast<size_t>(j)].reaching_value;
   plant::VecV expect = plant::inverse_dynamics(m, d, in.q, in.eta, a);
   EXPECT_NEAR((tau - expect).norm(), 0.0, 1e-9 * expect.norm());
+}
+
+// Fixed arm holding a pose against a constant torque disturbance d (an unmodelled payload's
+// gravity) larger than the switching action can supply on the distal joints (Mbar_cc k < d):
+// without the integral action the error settles at a non-zero value for every alpha (the
+// reaching law saturates); with it the error goes to zero for every alpha, alpha = 1 included.
+// Steady state: integral_s = d / (Mbar_cc ki) makes the integral term cancel d exactly.
+// No Coulomb friction: with it, any integral action hunts around the stiction band (a limit
+// cycle of its own, not what this test is about).
+// Returns the largest joint error over [T - 1 s, T].
+double steady_hold_error(double alpha, bool integral_action, double T) {
+  plant::ModelDescription desc = plant::fixed_arm_description();
+  for (auto& link : desc.links) link.friction.coulomb = 0.0;
+  const plant::Model m(desc);
+  ControllerSettings cs;
+  cs.integral_action = integral_action;
+  const auto c = make_controller("fosmc", m, cs);
+  Params p = c->default_params();
+  p.values[static_cast<size_t>(c->parameter_index("alpha"))] = alpha;
+  // Linear reaching gain k / phi = 20 1/s and ki = 100 1/s^2: sigma = integral of s obeys
+  // sigma'' + 20 sigma' + 100 sigma = 0 near s = 0 (critically damped).
+  p.values[static_cast<size_t>(c->parameter_index("k_arm"))] = 20.0;
+  p.values[static_cast<size_t>(c->parameter_index("phi"))] = 1.0;
+  if (integral_action) p.values[static_cast<size_t>(c->parameter_index("ki_arm"))] = 100.0;
+  auto st = c->make_state(p);
+  plant::Data data(m);
+  plant::State x = plant::zero_state(m);
+  const plant::VecV q_hold = (plant::VecV(3) << 0.3, 0.5, -0.4).finished();
+  const plant::VecV d = (plant::VecV(3) << 1.5, 1.0, 0.4).finished();  // N m
+  x.q = q_hold;
+  ControlInput in = ControlInput::zeros(m);
+  in.q_ref = q_hold;
+  plant::VecV tau;
+  const int steps = static_cast<int>(std::lround(T / 1e-3));
+  double worst_tail = 0.0;
+  for (int k = 0; k < steps; ++k) {
+    in.t = k * 1e-3;
+    in.q = x.q;
+    in.eta = x.eta;
+    c->compute(*st, in, tau);
+    if (k >= steps - 1000) worst_tail = std::max(worst_tail, (x.q - q_hold).cwiseAbs().maxCoeff());
+    plant::VecV applied = tau + d;
+    plant::step(m, data, plant::Integrator::kRk4, 1e-3, x, applied);
+  }
+  return worst_tail;
+}
+
+TEST(FosmcTest, IntegralActionRemovesTheSteadyErrorOfAConstantDisturbance) {
+  // alpha = 1: exponential convergence.
+  EXPECT_GT(steady_hold_error(1.0, false, 10.0), 1e-2);
+  EXPECT_LT(steady_hold_error(1.0, true, 10.0), 1e-6);
+  // alpha < 1: on s = 0 the error obeys D^(2-alpha) e = -lambda e, whose Mittag-Leffler decay
+  // is algebraic: the error still tends to zero (it falls by at least 40 % from 10 s to 20 s),
+  // while without the integral action it does not.
+  for (double alpha : {0.6, 0.8}) {
+    const double at10 = steady_hold_error(alpha, true, 10.0);
+    const double at20 = steady_hold_error(alpha, true, 20.0);
+    EXPECT_LT(at10, 2e-2) << "alpha " << alpha;
+    EXPECT_LT(at20, 0.6 * at10) << "alpha " << alpha;
+    EXPECT_GT(steady_hold_error(alpha, false, 10.0), 1e-2) << "alpha " << alpha;
+    EXPECT_GT(steady_hold_error(alpha, false, 20.0), 1e-2) << "alpha " << alpha;
+  }
 }
 
 TEST(FosmcTest, EveryControllerDescribesItsParametersConsistently) {
@@ -197,6 +262,66 @@ TEST(FosmcTest, RbfWeightsAdaptAndPreFittedWeightsAreUsed) {
   in.q_ref = plant::VecV::Constant(m.nv(), 0.01);
   for (int i = 0; i < 10; ++i) c->compute(*st, in, tau);
   EXPECT_GT(static_cast<const FosmcState&>(*st).channels[1].rbf.weights.sum(), 0.0);
+}
+
+// A persistent error drives the weights against the projection: their norm stops at
+// weight_norm_bound, and the compensation never exceeds RbfOptions::max_compensation on any
+// channel at any step (Cauchy-Schwarz with h_j <= 1).
+TEST(FosmcTest, RbfProjectionBindsAndBoundsTheCompensation) {
+  const plant::Model m(plant::fixed_arm_description());
+  ControllerSettings cs;
+  cs.rbf.enabled = true;
+  const auto c = make_controller("fosmc", m, cs);
+  auto st = c->make_state(c->default_params());
+  const auto& fs = static_cast<const FosmcState&>(*st);
+  ControlInput in = ControlInput::zeros(m);
+  in.q_ref = plant::VecV::Constant(m.nv(), 0.05);  // e = 0.05 rad held (open loop)
+  plant::Data data(m);
+  plant::VecV tau;
+  double largest_norm = 0.0, worst_ratio = 0.0;
+  for (int k = 0; k < 20000; ++k) {
+    in.t = k * 1e-3;
+    c->compute(*st, in, tau);
+    const plant::MatV& M = plant::reduced_mass_matrix(m, data, in.q);
+    for (int j = 0; j < m.nv(); ++j) {
+      const auto& ch = fs.channels[static_cast<size_t>(j)];
+      largest_norm = std::max(largest_norm, ch.rbf.weights.norm());
+      worst_ratio =
+          std::max(worst_ratio, std::abs(st->compensation(j)) / cs.rbf.max_compensation(M(j, j)));
+    }
+  }
+  EXPECT_NEAR(largest_norm, cs.rbf.weight_norm_bound, 1e-12);
+  EXPECT_LE(worst_ratio, 1.0);
+  EXPECT_GT(worst_ratio, 0.2);  // the bound is the scale the compensation reaches
+}
+
+TEST(FosmcTest, BaseAccelerationLimitsFollowTheWheelTorqueLimits) {
+  // Independent check through the plant's forward dynamics: both wheels at +limit with the arm
+  // torques that hold it (zero arm acceleration) from rest give the forward acceleration;
+  // opposite wheel torques give the yaw acceleration.
+  const plant::Model m(plant::default_description());
+  const Eigen::Vector2d lim = base_acceleration_limits(m);
+  plant::Data data(m);
+  const plant::VecQ q = plant::VecQ::Zero(m.nq());
+  const plant::VecV eta = plant::VecV::Zero(m.nv()), ext = plant::VecV::Zero(m.nv());
+  const plant::MatV M = plant::reduced_mass_matrix(m, data, q);
+  const plant::VecV h = plant::nonlinear_effects(m, data, q, eta);
+  const double t = m.torque_limits()(0);
+  for (int sign : {1, -1}) {
+    const Eigen::Vector2d tw(t, sign * t);
+    const Eigen::Vector2d wdd = M.topLeftCorner(2, 2).ldlt().solve(tw - h.head(2));
+    plant::VecV tau = h;  // arm torques: hold the arm with the wheels accelerating
+    tau.head(2) = tw;
+    tau.tail(m.nv() - 2) += M.bottomLeftCorner(m.nv() - 2, 2) * wdd;
+    const plant::VecV eta_dot = plant::forward_dynamics(m, data, q, eta, tau, ext);
+    EXPECT_LT(eta_dot.tail(m.nv() - 2).norm(), 1e-9);
+    const Eigen::Vector2d twist = plant::base_twist(m, eta_dot(0), eta_dot(1));
+    if (sign > 0) {
+      EXPECT_NEAR(twist(0), lim(0), 1e-9 * lim(0));
+    } else {
+      EXPECT_NEAR(std::abs(twist(1)), lim(1), 1e-9 * lim(1));
+    }
+  }
 }
 
 }  // namespace

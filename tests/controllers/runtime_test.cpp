@@ -34,6 +34,7 @@ const plant::Model& model() {
 json gain_file() {
   ControllerSettings s;
   s.rbf.enabled = true;
+  s.rbf.input = RbfInput::kSlidingVariable;  // one-row centres below
   const auto c = make_controller("fosmc", model(), s);
   json params = json::array();
   const auto& infos = c->parameters();
@@ -63,7 +64,7 @@ json gain_file() {
           {"parameters", params},
           {"rbf", rbf},
           {"fractional", fractional_settings_json(f)},
-          {"settings", {{"rbf", true}, {"switching", "sat"}}},
+          {"settings", {{"rbf", {{"input", "sliding_variable"}}}, {"switching", "sat"}}},
           {"provenance", json::object()}};
 }
 
@@ -137,6 +138,7 @@ TEST(RuntimeController, StepGivesTheTorquesOfThePlainControllerAndResetRestarts)
   // Independent path: the same controller built by hand with the same settings and params.
   ControllerSettings s;
   s.rbf.enabled = true;
+  s.rbf.input = RbfInput::kSlidingVariable;
   s.switching = SwitchingFunction::kSat;
   const auto c = make_controller("fosmc", model(), s);
   auto state = c->make_state(rt.params());
@@ -272,7 +274,7 @@ TEST(RuntimeController, BadFilesNameTheField) {
       {"NaN value", [nan](json& f) { f["parameters"][3]["value"] = nan; },
        "/parameters/3/value: must be a finite number"},
       {"out of range", [](json& f) { f["parameters"].back()["value"] = 2.0; },  // alpha
-       "/parameters/8/value: 2 (alpha, -): must be finite and in [0.5, 1]"},
+       "/parameters/9/value: 2 (alpha, -): must be finite and in [0.1, 1]"},
       {"rbf count", [](json& f) { f["rbf"].erase(4); }, "/rbf: expected 5 channels"},
       {"rbf channel order", [](json& f) { std::swap(f["rbf"][0], f["rbf"][1]); },
        "/rbf/0/channel: expected \"wheel_r\", got \"wheel_l\""},
@@ -284,7 +286,7 @@ TEST(RuntimeController, BadFilesNameTheField) {
        "/rbf/1/centres: expected 1 rows (network inputs), got 2"},
       {"rbf hidden",
        [](json& f) {
-         f["settings"]["rbf"] = {{"hidden", 4}};
+         f["settings"]["rbf"] = {{"hidden", 4}, {"input", "sliding_variable"}};
        },
        "/rbf/0/widths: expected 4 entries (settings.rbf.hidden), got 5"},
       {"rbf width", [](json& f) { f["rbf"][3]["widths"][2] = -1.0; },

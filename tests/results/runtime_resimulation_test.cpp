@@ -74,14 +74,14 @@ struct Tuned {
   json gains;   // gains.json content
 };
 
-Tuned tune(const tuner::TuningProblem& pb, const json& settings) {
+Tuned tune(const tuner::TuningProblem& pb) {
   tuner::Evaluator ev(pb, 2);
   tuner::OptimizerSpec pso;
   pso.options = {{"population", 4}};
   std::vector<tuner::RunResult> runs = {tuner::run_tuning(ev, pso, 3, 0, 8)};
   const json record = campaign_record(
       {{"name", "runtime-test"}}, {{"name", "runtime-test"}}, Provenance{}, runs,
-      {{"controller", controller_json(ev.controller(), settings)}, {"failure_penalty", 100.0}});
+      {{"controller", controller_json(ev.controller())}, {"failure_penalty", 100.0}});
   const json on_disk = json::parse(record.dump(2));
   return {on_disk, json::parse(gain_json(gain_set_from_record(on_disk)).dump(2))};
 }
@@ -123,7 +123,7 @@ int replay_mismatches(controllers::RuntimeController& rt, const tuner::Trace& tr
 
 void check_resimulation(const json& settings) {
   const tuner::TuningProblem pb = quickstart_like(settings);
-  const Tuned t = tune(pb, settings);
+  const Tuned t = tune(pb);
   const plant::Model nominal(pb.plant);
   controllers::RuntimeController rt = controllers::RuntimeController::from_json(t.gains, nominal);
   const controllers::RuntimeController rt32 = controllers::RuntimeController::from_json(

@@ -314,6 +314,7 @@ namespace {
 TEST(Evaluator, RbfFitPoolsTheSamplesOfEveryTuningScenario) {
   TuningProblem p = short_problem();  // nominal and noisy tuning scenarios, 0.3 s each
   p.controller_settings.rbf.enabled = true;
+  p.controller_settings.rbf.weight_norm_bound = 1e6;  // compare unscaled fits
   p.rbf_fit = RbfFitMode::kFinal;
   Evaluator ev(p, 1);
   const controllers::Params start = ev.params_for(ev.initial_point());

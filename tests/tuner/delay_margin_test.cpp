@@ -109,6 +109,7 @@ TEST(DelayMargin, PdLosesStabilityAtTheGainTheSampledModelPredicts) {
   EXPECT_GT(envelope_growth(1.1 * kc, actuated), 1.0) << "kc = " << kc;
   Scenario sensed = disturbed();
   sensed.sensing.joints.delay = kDelay;  // a measurement delay is the same loop delay
+  sensed.sensing.predict_delay = false;  // (the estimator's prediction would shorten it)
   EXPECT_LT(envelope_growth(0.9 * kc, sensed), 1.0) << "kc = " << kc;
   EXPECT_GT(envelope_growth(1.1 * kc, sensed), 1.0) << "kc = " << kc;
   // The ideal loop at 1.1 kc settles.

@@ -200,6 +200,58 @@ TEST(RolloutTest, DivergingControllerStopsEarlyWithReason) {
   EXPECT_NE(s.reason, tuner::StopReason::kCompleted);
 }
 
+// Traction: equal constant torques drive a base without arm straight ahead, so Newton's law of
+// the whole robot gives the two tyre forces independently of the wheels' spin balance that
+// traction_ratios() uses: 2 F = m a, a from the trace's x. The ratio F / (mu N) matches, and
+// traction is lost exactly when it exceeds 1: just below the torque that demands mu N the
+// fraction is 0, just above it every step counts.
+TEST(RolloutTest, TractionRatioMatchesNewtonAndIsLostExactlyAboveMuN) {
+  plant::ModelDescription d = plant::base_only_description();
+  d.base.wheel_torque_limit = 100.0;
+  const plant::Model m(d);
+  const plant::BaseParams& b = m.base();
+  const double limit_force = b.traction_coefficient * b.drive_load_share * m.total_mass() *
+                             m.gravity() / 2.0;  // mu N per wheel
+  tuner::SimulationSettings sim;
+  sim.duration = 0.5;
+  tuner::ReferenceSpec ref = tuner::default_reference();
+  for (double share : {0.97, 1.03}) {
+    // Torque for F = share mu N once the wheel accelerates (spin inertia and friction added).
+    const double a_target = 2.0 * share * limit_force / m.total_mass();
+    const double tau = share * limit_force * b.wheel_radius +
+                       b.wheel_spin_inertia * a_target / b.wheel_radius + b.wheel_friction.coulomb;
+    ControllerSettings cs;
+    cs.constant_torque = {tau, tau};
+    const auto c = make_controller("constant", m, cs);
+    tuner::Trace tr;
+    const auto r = tuner::rollout(m, *c, c->default_params(), {}, ref, sim, &tr);
+    ASSERT_TRUE(r.completed()) << r.message;
+    Eigen::MatrixXd ratio;
+    tuner::traction_ratios(tr, m, ratio);
+    ASSERT_EQ(ratio.rows(), 2);
+    double worst = 0.0;
+    int newton_lost = 0;
+    for (int k = 1; k + 1 < tr.samples; ++k) {
+      const double h = tr.t[1] - tr.t[0];
+      const double a = (tr.q(0, k + 1) - 2.0 * tr.q(0, k) + tr.q(0, k - 1)) / (h * h);
+      const double newton = m.total_mass() * a / 2.0 / limit_force;
+      worst = std::max(worst, std::abs(ratio(0, k) - newton));
+      EXPECT_NEAR(ratio(0, k), ratio(1, k), 1e-12);
+      newton_lost += newton > 1.0;
+    }
+    EXPECT_LT(worst, 1e-4) << "share " << share;
+    // The metric counts exactly the steps at which Newton's force exceeds mu N.
+    EXPECT_EQ(r.metrics.traction_loss_fraction, newton_lost / static_cast<double>(tr.samples - 2));
+    if (share < 1.0) {
+      EXPECT_EQ(newton_lost, 0);
+      EXPECT_LT(r.metrics.peak_traction_ratio, 1.0);
+    } else {
+      EXPECT_GT(newton_lost, tr.samples / 10);
+      EXPECT_GT(r.metrics.peak_traction_ratio, 1.0);
+    }
+  }
+}
+
 // A RolloutRun advanced in uneven pieces (1, 2, 3, ... samples) records the same trace, RBF
 // records and metrics as one uninterrupted rollout, also when it stops early; abandon() stops
 // it at its last recorded sample; finish() refuses a running rollout, and finish(false) leaves
@@ -343,7 +395,7 @@ TEST(RolloutTest, RbfRecordsGiveNearZeroResidualOnNominalPlant) {
   trace.record_rbf = true;
   const auto r = run("fosmc", cs, {}, &trace);
   ASSERT_TRUE(r.completed());
-  ASSERT_EQ(trace.rbf_dim, 1);
+  ASSERT_EQ(trace.rbf_dim, 2);  // [e, e_dot]
   Eigen::MatrixXd x;
   Eigen::VectorXd y;
   tuner::rbf_fit_samples(trace, 2, &x, &y);

@@ -17,6 +17,7 @@ tuner::Scenario scenario_from_job(const jobs::ScenarioSpec& s, const std::string
   out.chassis_mass_scale = s.variations.mass_scale;
   out.link_mass_scale = s.variations.mass_scale;
   out.friction_scale = s.variations.friction_scale;
+  out.traction_scale = s.variations.traction_scale;
   if (s.variations.inertia_scale != 1.0)
     issues->push_back({pointer + "/variations/inertia_scale",
                        "inertia variations separate from mass are not supported yet: mass_scale "

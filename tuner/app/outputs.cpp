@@ -76,8 +76,7 @@ json write_outputs(const OutputContext& ctx) {
   prov.command = ctx.command;
   json record = results::campaign_record(
       ctx.given, ctx.resolved, prov, {},
-      {{"controller",
-        results::controller_json(ctx.evaluator.controller(), ctx.job.controller.settings)},
+      {{"controller", results::controller_json(ctx.evaluator.controller())},
        {"failure_penalty", ctx.job.objective.failure_penalty}});
   record["runs"] = ctx.runs;
   results::write_file_atomically(ctx.folder / "result.json", record.dump(2) + "\n");

@@ -81,7 +81,12 @@ int run_simulate_closed_loop(const SimulateOptions& o, const json& given) {
     for (const auto& n : nominal.v_names()) csv << ",error_" << n.substr(0, n.size() - 4) << "_rad";
     for (const auto& n : tau_columns(nominal)) csv << ",cmd_" << n;
     for (const auto& n : tau_columns(nominal)) csv << ',' << n;
-    csv << ",lateral_error_m,ee_error_m\n";
+    csv << ",lateral_error_m,ee_error_m";
+    // Traction ratio of each drive wheel (tuner::traction_ratios; above 1 it would slip).
+    Eigen::MatrixXd traction;
+    tuner::traction_ratios(trace, tuner::scenario_plant(nominal, drawn), traction);
+    if (traction.rows() == 2) csv << ",traction_R,traction_L";
+    csv << '\n';
     for (int k = 0; k < trace.samples; ++k) {
       csv << trace.t[static_cast<size_t>(k)];
       for (int i = 0; i < trace.nq; ++i) csv << ',' << trace.q(i, k);
@@ -91,7 +96,9 @@ int run_simulate_closed_loop(const SimulateOptions& o, const json& given) {
       for (int i = 0; i < trace.nv; ++i) csv << ',' << trace.tau_cmd(i, k);
       for (int i = 0; i < trace.nv; ++i) csv << ',' << trace.tau_applied(i, k);
       csv << ',' << (trace.lateral.empty() ? 0.0 : trace.lateral[static_cast<size_t>(k)]) << ','
-          << (trace.ee_error.empty() ? 0.0 : trace.ee_error[static_cast<size_t>(k)]) << '\n';
+          << (trace.ee_error.empty() ? 0.0 : trace.ee_error[static_cast<size_t>(k)]);
+      if (traction.rows() == 2) csv << ',' << traction(0, k) << ',' << traction(1, k);
+      csv << '\n';
     }
     write_file_atomically(o.trace_path, csv.str());
   }

@@ -131,6 +131,15 @@ void add_flags(Diagnostics* d) {
            "the tuned gains' rollout on " + where + " stopped early (" + s.stop_reason + ")",
            "the gains are not safe there: add that scenario to the tuning scenarios or narrow "
            "the bounds");
+    if (s.traction_loss_fraction > 0.0)
+      flag("warning", "traction",
+           "a drive wheel needs more force than the floor's friction gives at " +
+               pct(s.traction_loss_fraction) + " of the control steps on " + where + " (peak " +
+               g3(s.peak_traction_ratio) +
+               " x mu N): there it would slip, which the rolling model does not simulate",
+           "lower the wheel gains' upper bounds, soften the reference's start "
+           "(reference.base.max_acceleration, max_jerk), or check plant.base "
+           "traction_coefficient and drive_load_share");
     for (const ChannelDiagnostics& c : s.channels) {
       if (c.saturation_fraction > th.saturation)
         flag("warning", "saturation",
@@ -236,6 +245,8 @@ Diagnostics diagnose(Evaluator& ev, const Eigen::VectorXd& x,
       sd.completed = scores[s].result.completed();
       sd.stop_reason = to_string(scores[s].result.reason);
       sd.cost = scores[s].cost;
+      sd.traction_loss_fraction = scores[s].result.metrics.traction_loss_fraction;
+      sd.peak_traction_ratio = scores[s].result.metrics.peak_traction_ratio;
       if (s < defs.size()) sd.default_cost = defs[s].cost;
       if (s < refs.size()) sd.reference_cost = refs[s].cost;
       if (k < channels.size()) sd.channels = channels[k];
@@ -294,6 +305,8 @@ json Diagnostics::to_json() const {
                          {"default_cost", num(s.default_cost)},
                          {"reference_cost", num(s.reference_cost)},
                          {"channels", channels},
+                         {"traction_loss_fraction", num(s.traction_loss_fraction)},
+                         {"peak_traction_ratio", num(s.peak_traction_ratio)},
                          {"reference_terms", term_refs(s.reference_terms)},
                          {"not_excited", term_refs(s.not_excited)}});
   }

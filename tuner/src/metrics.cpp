@@ -390,7 +390,7 @@ std::vector<double> position_error_norm(const Eigen::Ref<const Eigen::MatrixXd>&
 
 namespace {
 
-constexpr std::array<MetricInfo, 19> kRegistry{{
+constexpr std::array<MetricInfo, 21> kRegistry{{
     {"rmse", "[e]", "sqrt( (1/N) sum_k e_k^2 )",
      "Sample root-mean-square of the tracking error. rmse(e)."},
     {"rms_time_weighted", "[e]", "sqrt( int_{t0}^{tN} e^2 dt / (tN - t0) )",
@@ -433,6 +433,13 @@ constexpr std::array<MetricInfo, 19> kRegistry{{
      "sum_{1<=k<=N-2} [d_{k-1} d_k < 0, |d_{k-1}|, |d_k| > db] / (N - 2), d_k = tau_{k+1} - tau_k",
      "Share of control steps whose torque increment reverses sign (a period-2 limit cycle "
      "scores 1), increments within the deadband db not counted. reversal_fraction(tau, db)."},
+    {"peak_traction_ratio", "1", "max_{k, wheel} |F_k| / (mu N)",
+     "Largest ratio of the longitudinal tyre force a drive wheel must transmit to its traction "
+     "limit mu N (docs/plant.md, Traction); above 1 the wheel would slip. "
+     "traction_ratios(trace, model)."},
+    {"traction_loss_fraction", "1", "sum_{1<=k<=N-2} [max_wheel |F_k| / (mu N) > 1] / (N - 2)",
+     "Share of control steps at which a drive wheel needs more force than friction gives "
+     "(it would slip). traction_ratios(trace, model)."},
     {"lateral_rmse", "m", "rmse(e_x), e_x = -sin(th_r)(x - x_r) + cos(th_r)(y - y_r)",
      "RMSE of the lateral (cross-track) error, positive to the left of the reference heading; "
      "the seed's e_x (Table 2). path_error_rmse(...).lateral."},

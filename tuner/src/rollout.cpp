@@ -94,7 +94,9 @@ Metrics undefined_metrics() {
                    &m.peak_torque,
                    &m.saturation_fraction,
                    &m.chattering,
-                   &m.reversal_fraction};
+                   &m.reversal_fraction,
+                   &m.peak_traction_ratio,
+                   &m.traction_loss_fraction};
   for (double* p : all) *p = kNaN;
   m.duration = kNaN;
   return m;
@@ -113,6 +115,9 @@ bool Scenario::IsValid(std::string* why) const {
   }
   if (!pos(link_mass_scale)) {
     return fail(why, "link_mass_scale", link_mass_scale, "must be finite and > 0");
+  }
+  if (!(traction_scale > 0) || !std::isfinite(traction_scale)) {
+    return fail(why, "traction_scale", traction_scale, "must be finite and > 0");
   }
   if (!(friction_scale >= 0) || !std::isfinite(friction_scale)) {
     return fail(why, "friction_scale", friction_scale, "must be finite and >= 0");
@@ -203,6 +208,7 @@ plant::Model scenario_plant(const plant::Model& nominal, const Scenario& sc) {
   d.base.chassis_yaw_inertia *= sc.chassis_mass_scale;
   d.base.wheel_friction.coulomb *= sc.friction_scale;
   d.base.wheel_friction.viscous *= sc.friction_scale;
+  d.base.traction_coefficient *= sc.traction_scale;
   for (auto& l : d.links) {
     l.mass *= sc.link_mass_scale;
     l.inertia *= sc.link_mass_scale;
@@ -278,6 +284,7 @@ struct RolloutRun::Impl {
        const SimulationSettings& settings, Trace& trace, bool record_all);
   void sample();
   void measure_through_sensors();
+  void predict_measurement_delay();
   void plant_step();
   void begin_plant_step();
   void end_plant_step();
@@ -318,6 +325,7 @@ struct RolloutRun::Impl {
     if (!act.ideal()) act.advance_substep();
   }
   plant::VecQ q_prev;
+  plant::VecQ q_rates;  // q_dot of the measurement (delay prediction)
   common::Rng rng;
   ScenarioForces forces;
   double arm_q[plant::kMaxArmLinks], arm_qd[plant::kMaxArmLinks], arm_qdd[plant::kMaxArmLinks];
@@ -400,6 +408,7 @@ RolloutRun::Impl::Impl(const plant::Model& model_, const controllers::Controller
       q_ring(sensors_ideal ? 0 : static_cast<size_t>(sensor_depth), plant::VecQ::Zero(nq)),
       eta_ring(sensors_ideal ? 0 : static_cast<size_t>(sensor_depth), plant::VecV::Zero(nv)),
       q_prev(plant::VecQ::Zero(nq)),
+      q_rates(plant::VecQ::Zero(nq)),
       rng(scenario.noise_seed),
       forces{plant::EnvironmentForces{&model, &data, &scenario.env}, &scenario.input_disturbance} {
   // Only the rows the metrics need unless the caller keeps the trace.
@@ -436,6 +445,7 @@ void RolloutRun::Impl::sample() {
     }
     in.eta = eta_filtered;
   }
+  if (!sensors_ideal && scenario.sensing.predict_delay) predict_measurement_delay();
   // References.
   in.base = ref.base.sample(t);
   if (n_arm > 0 && !ref.arm_joints.empty()) {
@@ -570,6 +580,15 @@ void RolloutRun::Impl::measure_through_sensors() {
   for (int i = arm_q0; i < nq; ++i) in.q(i) = qj(i);
   for (int i = 0; i < arm_v0; ++i) in.eta(i) = ew(i);
   for (int i = arm_v0; i < nv; ++i) in.eta(i) = ej(i);
+}
+
+void RolloutRun::Impl::predict_measurement_delay() {
+  // The shared estimator's latency compensation (plant::Sensing::predict_delay).
+  const double hw = scenario.sensing.wheels.delay * T, hj = scenario.sensing.joints.delay * T;
+  if (hw == 0.0 && hj == 0.0) return;
+  plant::coordinate_rates(model, in.q, in.eta, q_rates);
+  for (int i = 0; i < arm_q0; ++i) in.q(i) += hw * q_rates(i);
+  for (int i = arm_q0; i < nq; ++i) in.q(i) += hj * q_rates(i);
 }
 
 void RolloutRun::Impl::plant_step() {
@@ -856,7 +875,46 @@ Metrics compute_metrics(const Trace& tr, const plant::Model& model,
     m.reversal_fraction =
         std::max(m.reversal_fraction, reversal_fraction(ta, reversal_deadband(limit)));
   }
+  if (mobile) {
+    Eigen::MatrixXd ratio;
+    traction_ratios(tr, model, ratio);
+    const Eigen::VectorXd worst = ratio.colwise().maxCoeff();
+    m.peak_traction_ratio = worst.maxCoeff();
+    m.traction_loss_fraction =
+        N > 2 ? static_cast<double>((worst.array() > 1.0).count()) / (N - 2) : 0.0;
+  } else {
+    m.peak_traction_ratio = m.traction_loss_fraction = kNaN;
+  }
   return m;
+}
+
+// Metrics::peak_traction_ratio: the wheel's spin balance (rollout.hpp).
+void traction_ratios(const Trace& tr, const plant::Model& model, Eigen::MatrixXd& out) {
+  const int N = tr.samples;
+  if (model.fixed_base()) {
+    out.resize(0, N);
+    return;
+  }
+  out = Eigen::MatrixXd::Zero(2, N);
+  const plant::BaseParams& b = model.base();
+  const double normal =
+      b.drive_load_share * model.total_mass() * model.gravity() / 2.0;  // N per drive wheel
+  const double limit = b.traction_coefficient * normal;                 // N
+  const plant::Friction& f = b.wheel_friction;
+  const int q0 = model.arm_q_offset() - 2;  // theta_R, theta_L precede the arm
+  for (int w = 0; w < 2; ++w) {
+    for (int k = 1; k + 1 < N; ++k) {
+      const double h0 = tr.t[static_cast<size_t>(k)] - tr.t[static_cast<size_t>(k - 1)];
+      const double h1 = tr.t[static_cast<size_t>(k + 1)] - tr.t[static_cast<size_t>(k)];
+      const double a = tr.q(q0 + w, k - 1), c = tr.q(q0 + w, k), d = tr.q(q0 + w, k + 1);
+      const double rate = (d - a) / (h0 + h1);
+      const double accel = 2.0 * ((d - c) / h1 - (c - a) / h0) / (h0 + h1);
+      const double friction = f.coulomb * std::tanh(rate / f.smoothing_velocity) + f.viscous * rate;
+      const double force =
+          (tr.tau_applied(w, k) - friction - b.wheel_spin_inertia * accel) / b.wheel_radius;
+      out(w, k) = std::abs(force) / limit;
+    }
+  }
 }
 
 std::vector<std::pair<std::string, double>> Metrics::to_map() const {
@@ -888,6 +946,8 @@ std::vector<std::pair<std::string, double>> Metrics::to_map() const {
           {"saturation_fraction", saturation_fraction},
           {"chattering", chattering},
           {"reversal_fraction", reversal_fraction},
+          {"peak_traction_ratio", peak_traction_ratio},
+          {"traction_loss_fraction", traction_loss_fraction},
           {"duration", duration}};
 }
 

@@ -106,18 +106,23 @@ enum class Feedforward {
 /// torque by ~1e-4 N m per second and could not compensate anything in a 2 s run.
 struct RbfOptions {
   bool enabled = false;  ///< "rbf": true makes FOSMC the RBF-FOSMC
-  RbfInput input = RbfInput::kSlidingVariable;
-  int hidden = 5;                 ///< seed Table 1: 5 hidden nodes
-  double learning_rate = 0.01;    ///< seed Table 1, per control step (see above). >= 0
-  double leakage = 0.0;           ///< sigma-modification, 1/(normalised s) units. >= 0
-  double weight_norm_bound = 50;  ///< projection radius on ||W||. > 0
-  double input_scale = 0.1;       ///< rad/s (or rad and rad/s for kErrorAndRate). > 0
-  double output_scale = 100.0;    ///< rad/s^2 per unit network output (see above). > 0
-  double centre_span = 2.0;       ///< default centres uniform on [-span, span] (normalised)
-  double width = 1.0;             ///< default widths (normalised). > 0
+  RbfInput input = RbfInput::kErrorAndRate;
+  int hidden = 5;                ///< seed Table 1: 5 hidden nodes
+  double learning_rate = 0.01;   ///< seed Table 1, per control step (see above). >= 0
+  double leakage = 0.1;          ///< sigma-modification, 1/(normalised s) units. >= 0
+  double weight_norm_bound = 2;  ///< projection radius on ||W|| (see max_compensation). > 0
+  double input_scale = 0.1;      ///< rad and rad/s (rad/s for kSlidingVariable). > 0
+  double output_scale = 10.0;    ///< rad/s^2 per unit network output (see above). > 0
+  double centre_span = 2.0;      ///< default centres uniform on [-span, span] (normalised)
+  double width = 1.0;            ///< default widths (normalised). > 0
   /// k_eff = k + |f_hat| / Mbar_nom,cc in the reaching law (seed: the network "dynamically
   /// adjusts switching gain"); f_hat is then used in the gain only, not added to the torque.
   bool scales_switching_gain = false;
+
+  /// N m, the largest |f_hat_c| the projection allows on a channel of nominal inertia
+  /// Mbar_nom,cc (kg m^2): Mbar_cc output_scale weight_norm_bound sqrt(hidden), since
+  /// |W'h| <= ||W|| ||h|| and every h_j <= 1. With the defaults 44.7 Mbar_cc.
+  double max_compensation(double inertia) const;
 };
 
 /// Predictive controllers "mpc_smc" and "aukf_nmpc" (predictive.hpp): horizons, solver budgets
@@ -130,8 +135,11 @@ struct MpcSettings {
   double max_speed_correction = 0.5;      ///< m/s, mpc_smc: |v - v_r| bound (> 0)
   double max_yaw_rate_correction = 2.0;   ///< rad/s, mpc_smc: |w - w_r| bound (> 0)
   double max_joint_acceleration = 200.0;  ///< rad/s^2, arm: |correction| (mpc_smc), |a| (aukf_nmpc)
-  double max_base_acceleration = 3.0;     ///< m/s^2, aukf_nmpc: |a_v| bound (> 0)
-  double max_base_angular_acceleration = 20.0;  ///< rad/s^2, aukf_nmpc: |a_w| bound (> 0)
+  /// m/s^2 and rad/s^2, aukf_nmpc: |a_v| and |a_w| bounds (>= 0). 0: what the nominal
+  /// model's wheel torque limits can give (base_acceleration_limits(), the bound the plant
+  /// imposes on every controller), so the NMPC has no acceleration cap of its own.
+  double max_base_acceleration = 0.0;
+  double max_base_angular_acceleration = 0.0;
 };
 
 /// Adaptive unscented Kalman filter of "aukf_nmpc" (ukf.hpp, predictive.hpp).
@@ -155,6 +163,10 @@ struct ControllerSettings {
   FractionalSettings fractional = default_fractional_settings();
   double control_period = 1e-3;  ///< s, the period compute() will be called at. > 0
   SlidingSurface surface = SlidingSurface::kFractionalIntegral;
+  /// FOSMC: add the integral of s to the arm joints' reaching law (ki_arm; fosmc.hpp), so that a
+  /// constant disturbance larger than the switching gain leaves no steady error. false: the
+  /// seed's reaching law alone.
+  bool integral_action = true;
   SwitchingFunction switching = SwitchingFunction::kTanh;
   RbfOptions rbf{};
   bool friction_compensation = true;  ///< add the nominal friction torques to model-based laws
@@ -187,6 +199,10 @@ struct ControlInput {
   /// Zero-filled input of the right sizes for `model`.
   static ControlInput zeros(const plant::Model& model);
 };
+
+/// (a_v, a_w) the wheel torque limits give the nominal model at rest in its zero configuration:
+/// both wheels at +limit (m/s^2), and at +-limit (rad/s^2). Mobile models only.
+Eigen::Vector2d base_acceleration_limits(const plant::Model& nominal);
 
 /// Per-rollout state. Controllers derive from it; the public members below are diagnostics
 /// that every controller keeps up to date at each compute() (traces, RBF least-squares data).

@@ -33,17 +33,26 @@
 //   memory of L samples this decay stops at about k (L T)^(alpha-1) / Gamma(alpha).
 //   switch(s) = sgn(s), sat(s / phi) or tanh(s / phi) (settings.switching; phi tunable).
 //
-//   Desired acceleration and equivalent control on the NOMINAL model:
-//     a_c = qdd_ref,c + lambda D^alpha e_c + D^(1-alpha)(k_eff,c switch(s_c))   (default surface)
-//     tau = Mbar_nom(q) a + h_nom(q, eta) [+ friction_nom(eta)] + f_hat
-//   so that, on the nominal plant, s_dot = -D^(1-alpha)(k switch(s)) exactly (up to the
-//   discretisation and the zero-order hold).
+//   Integral action (settings.integral_action, arm joints only; not in the seed):
+//     z_c = integral of s_c (rad), clamped so that |Mbar_nom,cc ki z_c| <= torque limit,
+//   adds ki z_c to a_c below, so that s_dot = -D^(1-alpha)(k switch(s)) - ki z. A constant
+//   matched torque d then settles at ki z = d / Mbar_cc with s = 0, whatever alpha, also when d
+//   exceeds what the saturating switching term can give (Mbar_cc k). The wheel channels have
+//   none: the outer loop's pose feedback already integrates their rate references.
 //
-//   RBF compensator (settings.rbf, rbf_network.hpp, seed Table 1: 1-5-1, learning rate 0.01):
-//     x_c = s_c / input_scale (or [e_c, e_dot_c] / input_scale),
+//   Desired acceleration and equivalent control on the NOMINAL model:
+//     a_c = qdd_ref,c + lambda D^alpha e_c + D^(1-alpha)(k_eff,c switch(s_c)) [+ ki z_c]
+//     tau = Mbar_nom(q) a + h_nom(q, eta) [+ friction_nom(eta)] + f_hat
+//   so that, on the nominal plant, s_dot = -D^(1-alpha)(k switch(s)) [- ki z] exactly (up to
+//   the discretisation and the zero-order hold).
+//
+//   RBF compensator (settings.rbf, rbf_network.hpp, seed Table 1: 5 hidden nodes, learning rate
+//   0.01):
+//     x_c = [e_c, e_dot_c] / input_scale (default) or s_c / input_scale (the seed's 1-5-1),
 //     f_hat_c = Mbar_nom,cc(q) output_scale W_c' h(x_c),   W_c <- W_c + learning_rate h(x_c) s_c /
 //     input_scale
-//   (sigma-modification and a norm projection available). f_hat is added to the torque; with
+//   with sigma-modification (leakage) and the projection ||W_c|| <= weight_norm_bound, which
+//   bounds |f_hat_c| by RbfOptions::max_compensation(Mbar_cc). f_hat is added to the torque; with
 //   rbf.scales_switching_gain it instead raises the switching gain, k_eff = k + |f_hat| / Mbar_cc
 //   (the seed's "dynamically adjusts switching gain"). Initial weights may be pre-fitted by
 //   least squares (tuner/rbf_fit) and passed in Params::rbf.
@@ -65,7 +74,8 @@
 // unmodelled terms, the zero-order hold and the saturation of the actuators.
 //
 // Parameters (ParamInfo, in this order; wheel entries only for mobile models):
-//   alpha, lambda_wheel, k_wheel, lambda_arm, k_arm, phi, k_x, k_y, k_th.
+//   alpha, lambda_wheel, k_wheel, lambda_arm, k_arm, phi, ki_arm (with integral_action),
+//   k_x, k_y, k_th.
 // Thread safety: as every Controller (immutable; state per rollout). No allocation in compute.
 #pragma once
 
@@ -94,6 +104,7 @@ struct FosmcChannel {
   RbfState rbf;
   double caputo_e_value = 0.0;  ///< D^alpha e of the last step
   double reaching_value = 0.0;  ///< D^(1-alpha)(k switch(s)) of the last step
+  double integral_s = 0.0;      ///< z = integral of s (rad), the integral action's state
 };
 
 struct FosmcState : ControllerState {
@@ -118,7 +129,11 @@ class FosmcController final : public Controller {
   bool check_params(const Params& p, std::string* why) const override;
 
  private:
+  double integral_reaching(FosmcChannel& ch, double s, double ki, double inertia,
+                           double torque_limit) const;
+
   int idx_alpha_, idx_lambda_wheel_ = -1, idx_k_wheel_ = -1, idx_lambda_arm_, idx_k_arm_, idx_phi_;
+  int idx_ki_arm_ = -1;
 };
 
 }  // namespace controllers

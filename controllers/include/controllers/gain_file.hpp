@@ -96,4 +96,9 @@ FractionalSettings parse_fractional_settings(const nlohmann::json& f, const std:
 ControllerSettings parse_controller_settings(const nlohmann::json& settings, double control_period,
                                              const std::string& pointer = "");
 
+/// Every field of `s` in the job format (the inverse of parse_controller_settings(): parsing
+/// the result with s.control_period gives `s` back), so that a record or gain file does not
+/// depend on this version's defaults. Fuzzy rule tables and the constant torque only when set.
+nlohmann::json controller_settings_json(const ControllerSettings& s);
+
 }  // namespace controllers

@@ -68,6 +68,7 @@ struct Variations {
   double mass_scale = 1.0;
   double inertia_scale = 1.0;
   double friction_scale = 1.0;
+  double traction_scale = 1.0;  ///< factor on the plant's traction_coefficient (mu)
 };
 
 struct ScenarioSpec {

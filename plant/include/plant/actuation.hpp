@@ -16,7 +16,8 @@
 // Sensor chain per channel group: angles quantised to the encoder resolution 2 pi / counts
 // (q <- res round(q / res)), then the measurement of step k - d reaches the controller at step k
 // (the first measurement before that), then Gaussian noise (SensorNoise), then the shared
-// velocity filter (tuner::SimulationSettings::velocity_filter_hz).
+// velocity filter (tuner::SimulationSettings::velocity_filter_hz), then (predict_delay) the
+// shared estimator's forward prediction of the delayed angles by their age.
 //
 // Thread safety: the specs are values; an ActuatorChain belongs to one rollout.
 #pragma once
@@ -45,6 +46,10 @@ struct ActuatorSpec {
 struct Actuation {
   ActuatorSpec wheels{}, joints{};
   bool ideal() const { return wheels.ideal() && joints.ideal(); }
+  /// The drives of a typical mobile manipulator (the job's default; docs/plant.md gives the
+  /// reasoning behind each figure): wheels (hub motors) lag 1 ms, joints 0.5 ms, one control
+  /// period of transport delay each, no torque-rate limit.
+  static Actuation typical();
   bool IsValid(std::string* why) const;  ///< "wheels.delay: ..."
 };
 
@@ -62,7 +67,14 @@ struct SensorSpec {
 /// (x, y, heading) comes with the wheels' delay (odometry) and is not quantised.
 struct Sensing {
   SensorSpec wheels{}, joints{};
+  /// The shared state estimator advances each delayed angle (and the base pose) by its age,
+  /// q <- q + d T q_dot(q, eta) from the delayed measurement itself (the latency of a
+  /// sensor is known): a constant-speed path is then read without the lag v d T.
+  bool predict_delay = true;
   bool ideal() const { return wheels.ideal() && joints.ideal(); }
+  /// The sensors of a typical mobile manipulator (the job's default; docs/plant.md): one control
+  /// period of measurement delay, 4096-count wheel encoders, 2^17-count joint encoders.
+  static Sensing typical();
   bool IsValid(std::string* why) const;
 };
 

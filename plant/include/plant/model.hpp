@@ -62,7 +62,14 @@ struct BaseParams {
   /// the yaw inertia of the robot as 2 I_m.
   double motor_inertia = 0.0023;
   double wheel_torque_limit = 10.0;  ///< N m, symmetric saturation of each wheel motor.
-  Friction wheel_friction{};         ///< Bearing/rolling friction of each wheel.
+  /// -, tyre-floor friction coefficient mu: a wheel keeps traction while the longitudinal
+  /// force it must transmit stays below mu times its normal load (0.6: rubber on a dry
+  /// indoor floor; docs/plant.md, Traction).
+  double traction_coefficient = 0.6;
+  /// -, share of the robot's weight (payload included) on the two drive wheels, split
+  /// equally between them; the casters carry the rest. In (0, 1].
+  double drive_load_share = 0.8;
+  Friction wheel_friction{};  ///< Bearing/rolling friction of each wheel.
   /// m^2 and -, the exposed area and drag coefficient used by the wind model; point of
   /// application (centre of pressure) in B.
   double frontal_area = 0.25;

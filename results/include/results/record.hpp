@@ -41,10 +41,9 @@ std::vector<std::string> channel_names(const controllers::Controller& controller
 /// The "controller" object of the record (docs/results.md): type, parameter description
 /// (ParamInfo fields), channel names, control period, the fractional operator settings at the
 /// control period (h = control period; alpha as configured, overridden by a parameter named
-/// "alpha" in the gain set), the RBF options, and `job_settings` (the job's settings object,
-/// stored as given).
-nlohmann::json controller_json(const controllers::Controller& controller,
-                               const nlohmann::json& job_settings = nlohmann::json::object());
+/// "alpha" in the gain set), the RBF options, and "settings": every structure setting
+/// (controllers::controller_settings_json), so that the record does not depend on defaults.
+nlohmann::json controller_json(const controllers::Controller& controller);
 
 /// JSON of one ParamInfo: {name, unit, description, default, lower, upper, log_scale}.
 nlohmann::json param_info_json(const controllers::ParamInfo& info);

@@ -63,6 +63,10 @@ struct ScenarioDiagnostics {
   double default_cost = std::numeric_limits<double>::quiet_NaN();
   double reference_cost = std::numeric_limits<double>::quiet_NaN();
   std::vector<ChannelDiagnostics> channels;
+  /// Metrics::traction_loss_fraction and peak_traction_ratio of the tuned gains (mobile
+  /// bases; NaN for a fixed base).
+  double traction_loss_fraction = std::numeric_limits<double>::quiet_NaN();
+  double peak_traction_ratio = std::numeric_limits<double>::quiet_NaN();
   /// The reference controller's raw value of every objective term on this scenario (in the
   /// metric's unit) and the term's floor: {metric, reference value, floor}.
   struct TermReference {

@@ -66,6 +66,7 @@ struct Scenario {
   double chassis_mass_scale = 1.0;  ///< multiplies chassis mass and yaw inertia (> 0)
   double link_mass_scale = 1.0;     ///< multiplies every link's mass and inertia (> 0)
   double friction_scale = 1.0;      ///< multiplies every joint/wheel friction (>= 0)
+  double traction_scale = 1.0;      ///< multiplies the tyre-floor friction coefficient mu (> 0)
   /// Constant generalised torque added to the plant (nv, N m), or empty: a matched input
   /// disturbance (used to test disturbance observers).
   Eigen::VectorXd input_disturbance;
@@ -200,11 +201,25 @@ struct Metrics {
   /// Max over channels of tuner::reversal_fraction of tau_applied with the deadband
   /// kReversalDeadband times the channel's torque limit (1e-6 N m without a limit); -.
   double reversal_fraction = 0;
+  /// Traction (mobile bases; NaN for a fixed base, see traction_ratios()): the largest ratio of
+  /// the longitudinal force a drive wheel must transmit to its traction limit mu N, and the
+  /// share of control steps at which some wheel needs more than the limit (it would slip).
+  double peak_traction_ratio = 0, traction_loss_fraction = 0;
   double duration = 0;  ///< s simulated
 
   /// (name, value) pairs in a fixed order.
   std::vector<std::pair<std::string, double>> to_map() const;
 };
+
+/// Per drive wheel (rows R, L) and sample k (columns; 0 at the first and last sample, which
+/// have no centred difference): |F_k| / (mu N), where F_k = (tau_k - f(theta_dot_k) -
+/// I_spin theta_ddot_k) / r is the longitudinal tyre force that the wheel's spin balance
+/// requires (tau the applied torque, f the bearing friction, I_spin the wheel's spin inertia,
+/// r its radius; rates by centred differences of the wheel angle) and N = drive_load_share
+/// m g / 2 the wheel's static normal load (m with the payload). The rolling-contact model
+/// itself stays exact and never slips: a ratio above 1 marks a step at which a real wheel
+/// would have slipped (docs/plant.md, Traction). `out` is 2 x samples; empty for a fixed base.
+void traction_ratios(const Trace& tr, const plant::Model& model, Eigen::MatrixXd& out);
 
 /// Deadband of Metrics::reversal_fraction as a fraction of the channel's torque limit: a
 /// torque increment below 1 % of the actuator limit does not count as a direction (the jitter
