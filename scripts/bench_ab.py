@@ -69,6 +69,9 @@ def main():
         print(f"{n} ({units[n]}, {args.rounds * args.copies} processes per binary)")
         for b in args.binaries:
             v = times[(n, b)]
+            if not v:  # a benchmark this binary does not have
+                print(f"  {b:{width}s}  (absent)")
+                continue
             print(f"  {b:{width}s}  median {statistics.median(v):10.3f}  "
                   f"min {min(v):10.3f}  max {max(v):10.3f}")
 

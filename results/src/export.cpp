@@ -266,17 +266,30 @@ std::string ros2_yaml(const GainSet& g, const std::string& node_name) {
   return y;
 }
 
-std::string c_header(const GainSet& g) {
-  const std::string prefix = identifier(g.controller_type);
+std::string c_header(const GainSet& g, const HeaderOptions& options) {
+  static const std::regex c_identifier("^[A-Za-z_][A-Za-z0-9_]*$");
+  if (!options.prefix.empty() && !std::regex_match(options.prefix, c_identifier))
+    bad("prefix '" + options.prefix + "'", "must be a C identifier ([A-Za-z_][A-Za-z0-9_]*)");
+  const std::string prefix =
+      options.prefix.empty() ? identifier(g.controller_type) : options.prefix;
   std::string upper;
   for (char ch : prefix) upper += static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
   const std::string guard = "TUNER_GAINS_" + upper + "_H";
-  auto dbl = [](double v, const std::string& what) {
+  const bool single = options.float_constants;
+  const std::string real = single ? "float" : "double";
+  auto dbl = [single](double v, const std::string& what) {
     if (!std::isfinite(v)) bad(what, "must be finite");
-    return canonical_float(v);
+    if (!single) return canonical_float(v);
+    const float f = static_cast<float>(v);
+    if (!std::isfinite(f)) bad(what, "is outside the float range");
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.9g", static_cast<double>(f));  // reads back as f
+    std::string s = buf;
+    if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
+    return s + "f";
   };
   auto array = [&](const std::string& name, const std::vector<double>& v, const std::string& c) {
-    std::string s = "static const double " + name + "[" + std::to_string(v.size()) + "] = {";
+    std::string s = "static const " + real + " " + name + "[" + std::to_string(v.size()) + "] = {";
     for (size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + dbl(v[i], name);
     return s + "};" + (c.empty() ? "" : " /* " + comment_safe(c) + " */") + "\n";
   };
@@ -284,17 +297,17 @@ std::string c_header(const GainSet& g) {
                   comment_safe(provenance_line(g)) +
                   ".\n * Do not edit: re-export with `tuner export`. No dependencies. */\n";
   h += "#ifndef " + guard + "\n#define " + guard + "\n\n";
-  h += "static const double " + prefix +
+  h += "static const " + real + " " + prefix +
        "_control_period = " + dbl(g.control_period, "control_period") + "; /* s */\n";
   for (const auto& p : g.parameters)
-    h += "static const double " + prefix + "_" + identifier(p.name) + " = " + dbl(p.value, p.name) +
-         "; /* " + comment_safe(p.unit + ": " + p.description) + " */\n";
+    h += "static const " + real + " " + prefix + "_" + identifier(p.name) + " = " +
+         dbl(p.value, p.name) + "; /* " + comment_safe(p.unit + ": " + p.description) + " */\n";
   if (g.fractional.is_object()) {
     h += "\n/* Fractional operator at the control period. */\n";
     for (const auto& [k, v] : g.fractional.items()) {
       const std::string name = prefix + "_fractional_" + identifier(k);
       if (v.is_number_float())
-        h += "static const double " + name + " = " + dbl(v.get<double>(), name) + ";\n";
+        h += "static const " + real + " " + name + " = " + dbl(v.get<double>(), name) + ";\n";
       else if (v.is_number_integer())
         h += "static const int " + name + " = " + v.dump() + ";\n";
       else if (v.is_boolean())
@@ -354,14 +367,15 @@ std::string gain_file_name(GainFormat f) {
   return "gains";
 }
 
-std::string render_gains(const GainSet& g, GainFormat f, const std::string& node_name) {
+std::string render_gains(const GainSet& g, GainFormat f, const std::string& node_name,
+                         const HeaderOptions& header) {
   switch (f) {
     case GainFormat::kJson:
       return gain_json(g).dump(2) + "\n";
     case GainFormat::kRos2:
       return ros2_yaml(g, node_name);
     case GainFormat::kHeader:
-      return c_header(g);
+      return c_header(g, header);
     case GainFormat::kCsv:
       return gain_csv(g);
   }

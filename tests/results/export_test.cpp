@@ -214,6 +214,43 @@ TEST(CHeader, CompilesAsCAndCppAndHoldsTheValues) {
   (void)ia;
 }
 
+// Two gain sets in one translation unit: a --prefix names each set's symbols and include
+// guard; the float variant holds every value rounded to the nearest float (C and C++,
+// -Wall -Wextra -Werror). A prefix that is not a C identifier is refused.
+TEST(GainHeader, PrefixesKeepTwoSetsApartAndFloatConstantsRoundEachValue) {
+  const GainSet g = gain_set_from_record(test::synthetic_record());
+  const std::string left = c_header(g, {"left_arm", false});
+  const std::string right = c_header(g, {"right_arm", true});
+  EXPECT_NE(left.find("#ifndef TUNER_GAINS_LEFT_ARM_H"), std::string::npos);
+  EXPECT_NE(right.find("static const float right_arm_k_arm = "), std::string::npos) << right;
+  EXPECT_THROW(c_header(g, {"left-arm", false}), std::invalid_argument);
+  EXPECT_THROW(c_header(g, {"9lives", false}), std::invalid_argument);
+  const auto dir = test::temp_dir("two_headers");
+  write_file_atomically(dir / "left.h", left);
+  write_file_atomically(dir / "right.h", right);
+  write_file_atomically(dir / "main.c",
+                        "#include <stdio.h>\n#include \"left.h\"\n#include \"right.h\"\n"
+                        "int main(void) { printf(\"%.17g %.17g %.17g\\n\", left_arm_k_arm, "
+                        "(double)right_arm_k_arm, (double)right_arm_rbf_joint_1_weights[4]); "
+                        "return 0; }\n");
+  const std::string d = dir.string();
+  ASSERT_EQ(std::system(("cc -std=c99 -Wall -Wextra -Werror -o " + d + "/c_prog " + d +
+                         "/main.c && " + d + "/c_prog > " + d + "/out.txt")
+                            .c_str()),
+            0);
+  const double k_arm =
+      g.parameters[static_cast<size_t>(test::fosmc().parameter_index("k_arm"))].value;
+  char expect[128];
+  std::snprintf(expect, sizeof expect, "%.17g %.17g %.17g\n", k_arm,
+                static_cast<double>(static_cast<float>(k_arm)),
+                static_cast<double>(static_cast<float>(g.rbf[2].weights[4])));
+  EXPECT_EQ(read_file(dir / "out.txt"), expect);
+  ASSERT_EQ(
+      std::system(
+          ("c++ -std=c++17 -Wall -Wextra -Werror -fsyntax-only -x c++ " + d + "/main.c").c_str()),
+      0);
+}
+
 TEST(GainCsv, NameValueUnit) {
   GainSet g;
   g.controller_type = "pid";

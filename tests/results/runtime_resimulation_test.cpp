@@ -32,10 +32,8 @@ using nlohmann::json;
 
 // Deviation allowed for the metrics of float32-rounded gains: |float - double| <= tol |double|
 // + floor. Rounding a gain to float changes it by <= 2^-24 relative (6e-8); measured here, the
-// worst relative deviation of any metric above kFloat32ReportFloor is 3.3e-7 (RBF-FOSMC, both
-// tests; docs/controllers.md "Runtime library"). 1e-5 keeps a 30x margin and still fails for
-// a wrong gain: changing any one tuned gain by 1e-4 relative moves some metric of every
-// scenario by 5.3e-5 to 4e-3 relative (measured once on these two problems).
+// worst relative deviation of any metric above kFloat32ReportFloor is 4.0e-7 and 5.7e-7 (the
+// two tests; printed; docs/controllers.md "Runtime library"). 1e-5 keeps a margin of 17.
 // Metrics quantised to the control period (rise/settling time) could jump by one period for
 // other gains; they do not here.
 constexpr double kFloat32RelativeTolerance = 1e-5;

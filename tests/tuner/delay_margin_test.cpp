@@ -112,6 +112,11 @@ TEST(DelayMargin, PdLosesStabilityAtTheGainTheSampledModelPredicts) {
   sensed.sensing.predict_delay = false;  // (the estimator's prediction would shorten it)
   EXPECT_LT(envelope_growth(0.9 * kc, sensed), 1.0) << "kc = " << kc;
   EXPECT_GT(envelope_growth(1.1 * kc, sensed), 1.0) << "kc = " << kc;
+  // The shared estimator's prediction (q + d T q_dot) takes most of the measurement delay out
+  // of the loop: the same gain then settles.
+  Scenario predicted = sensed;
+  predicted.sensing.predict_delay = true;
+  EXPECT_LT(envelope_growth(1.1 * kc, predicted), 1.0) << "kc = " << kc;
   // The ideal loop at 1.1 kc settles.
   EXPECT_LT(envelope_growth(1.1 * kc, disturbed()), 1.0);
 }

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 #include "plant/model.hpp"
+#include "results/export.hpp"
 
 namespace tuner_cli {
 
@@ -63,7 +64,8 @@ int run_compare(const std::vector<std::string>& runs, double target, bool json_o
                 const std::string& html_path, bool allow_mixed = false);
 /// `tuner export RUN --format F`: the gain file on stdout.
 int run_export(const std::string& run, const std::string& format, const std::string& optimizer,
-               std::optional<std::uint64_t> seed, const std::string& node_name = "");
+               std::optional<std::uint64_t> seed, const std::string& node_name = "",
+               const results::HeaderOptions& header = {});
 int run_simulate_closed_loop(const SimulateOptions& options, const nlohmann::json& job);
 
 }  // namespace tuner_cli

@@ -55,7 +55,8 @@ int run_compare(const std::vector<std::string>& runs, double target, bool json_o
 }
 
 int run_export(const std::string& run, const std::string& format, const std::string& optimizer,
-               std::optional<std::uint64_t> seed, const std::string& node_name) {
+               std::optional<std::uint64_t> seed, const std::string& node_name,
+               const results::HeaderOptions& header) {
   if (!std::filesystem::exists(run))
     throw InputError(run, {{"", "no such run folder or result.json"}});
   const nlohmann::json record = results::load_campaign(run);
@@ -65,7 +66,8 @@ int run_export(const std::string& run, const std::string& format, const std::str
   // hold '-' and '.', a ROS name may not), unless given.
   const std::string job =
       record.value("job", nlohmann::json::object()).value("name", std::string("job"));
-  std::cout << results::render_gains(g, fmt, node_name.empty() ? ros_node_name(job) : node_name);
+  std::cout << results::render_gains(g, fmt, node_name.empty() ? ros_node_name(job) : node_name,
+                                     header);
   return 0;
 }
 

@@ -102,6 +102,12 @@ int main(int argc, char** argv) {
   exp->add_option("--node-name", export_node,
                   "ros2: the node name (a ROS name or /**); default: the job name with every "
                   "character outside [A-Za-z0-9_] replaced by _, as in the run's gains.yaml");
+  results::HeaderOptions export_header;
+  exp->add_option("--prefix", export_header.prefix,
+                  "header: the name of the symbols and the include guard (a C identifier); "
+                  "default: the controller type");
+  exp->add_flag("--float", export_header.float_constants,
+                "header: float constants (each value rounded to the nearest float)");
 
   std::vector<std::string> validate_files;
   CLI::App* val =
@@ -162,7 +168,7 @@ int main(int argc, char** argv) {
                                     compare_mixed);
     if (exp->parsed())
       return tuner_cli::run_export(export_run, export_format, export_optimizer, export_seed,
-                                   export_node);
+                                   export_node, export_header);
     if (val->parsed()) return jobs::validate_files(validate_files, std::cerr);
     if (schema->parsed()) {
       std::cout << jobs::schema_text();

@@ -584,6 +584,9 @@ int run_serve(const ServeOptions& o) {
   svr.set_write_timeout(std::chrono::duration_cast<std::chrono::microseconds>(timeout));
   svr.set_keep_alive_timeout(5);
   svr.set_keep_alive_max_count(1000);
+  // Without it, Nagle's algorithm holds each small response of a kept-alive connection until
+  // the client's delayed ACK (about 40 ms per request).
+  svr.set_tcp_nodelay(true);
   const std::string bearer = o.token.empty() ? "" : "Bearer " + o.token;
   svr.set_pre_routing_handler([bearer](const httplib::Request& req, httplib::Response& res) {
     if (bearer.empty() || same_secret(req.get_header_value("Authorization"), bearer))

@@ -54,12 +54,23 @@ GainSet parse_gain_json(const nlohmann::json& file);
 /// "/**". Throws std::invalid_argument for a bad node name or a non-finite value.
 std::string ros2_yaml(const GainSet& gains, const std::string& node_name = "");
 
-/// C header (C99 and C++), no dependencies: include guard TUNER_GAINS_<TYPE>_H, a comment
+/// Options of the C header: `prefix` names the symbols and the include guard (empty = the
+/// controller type; else a C identifier, [A-Za-z_][A-Za-z0-9_]*), so that two gain sets can
+/// share a translation unit; `float_constants` writes `float` constants (each value rounded to
+/// the nearest float, with an `f` suffix) for firmware without double arithmetic.
+struct HeaderOptions {
+  std::string prefix;
+  bool float_constants = false;
+};
+
+/// C header (C99 and C++), no dependencies: include guard TUNER_GAINS_<PREFIX>_H, a comment
 /// "generated from <run folder> by tuner <version>, job hash <hash>", `static const double
-/// <type>_<name>` per parameter, `<type>_control_period`, the fractional settings
-/// `<type>_fractional_<field>` and per channel `<type>_rbf_<channel>_{centres,widths,weights}`
-/// arrays (centres row-major inputs x hidden). Throws for non-finite values.
-std::string c_header(const GainSet& gains);
+/// <prefix>_<name>` per parameter, `<prefix>_control_period`, the fractional settings
+/// `<prefix>_fractional_<field>` and per channel `<prefix>_rbf_<channel>_{centres,widths,
+/// weights}` arrays (centres row-major inputs x hidden); `float` instead of `double` with
+/// options.float_constants. Throws std::invalid_argument for non-finite values and for a prefix
+/// that is not a C identifier.
+std::string c_header(const GainSet& gains, const HeaderOptions& options = {});
 
 /// CSV "name,value,unit" (one row per parameter; values in shortest round-trip form).
 std::string gain_csv(const GainSet& gains);
@@ -70,8 +81,8 @@ enum class GainFormat { kJson, kRos2, kHeader, kCsv };
 GainFormat gain_format_from_string(const std::string& name);
 /// File name in a run folder: gains.json, gains.yaml, gains.h, gains.csv.
 std::string gain_file_name(GainFormat format);
-/// The file content in `format` (node_name is used by kRos2 only).
-std::string render_gains(const GainSet& gains, GainFormat format,
-                         const std::string& node_name = "");
+/// The file content in `format` (node_name is used by kRos2 only, header by kHeader only).
+std::string render_gains(const GainSet& gains, GainFormat format, const std::string& node_name = "",
+                         const HeaderOptions& header = {});
 
 }  // namespace results
