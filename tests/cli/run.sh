@@ -76,9 +76,11 @@ code=$?
 set -e
 folder=$(ls -d "$tmp"/int/quickstart/[0-9]*/)
 if [ "$code" -eq 130 ]; then
-  grep -q -- "--resume" "$tmp/int.log"
   test ! -e "$folder/result.json"
-  "$TUNER" run "$SRC/jobs/examples/quickstart.json" --budget 150 --threads 1 --resume "$folder" 2>/dev/null >/dev/null
+  # The printed command works as printed (it carries the --budget override).
+  printed=$(grep -o -- 'tuner run .* --resume .*' "$tmp/int.log" | head -n 1)
+  case "$printed" in *"--budget 150"*) ;; *) echo "resume command without --budget: $printed"; exit 1 ;; esac
+  "$TUNER" ${printed#tuner } --threads 1 2>/dev/null >/dev/null
   echo "interrupted and resumed"
 else
   test "$code" -eq 0  # finished before the signal arrived: nothing to resume

@@ -125,8 +125,13 @@ int run_job(const RunOptions& opt) {
   const jobs::JobSpec& job = pj.job;
   const std::string launcher =
       dist ? "mpirun -np " + std::to_string(dist->ranks()) + " " : std::string();
+  // The overrides the run started with: the checkpoint's job hash includes them, so resuming
+  // without them would be refused.
+  std::string overrides;
+  if (opt.seed) overrides += " --seed " + std::to_string(*opt.seed);
+  if (opt.budget) overrides += " --budget " + std::to_string(*opt.budget);
   const std::string resume_hint =
-      launcher + "tuner run " + opt.job_path + " --resume " + folder.string();
+      launcher + "tuner run " + opt.job_path + overrides + " --resume " + folder.string();
   if (dist)
     dist->set_termination_message(
         "tuner: terminated by the MPI launcher (a rank died, or the job was cancelled); the run "
