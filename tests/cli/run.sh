@@ -88,6 +88,21 @@ fi
 r3=$(best_values "$folder/result.json")
 test "$r1" = "$r3" || { echo "resumed run differs"; echo "$r1"; echo "$r3"; exit 1; }
 
+# 3b. A run killed before its first checkpoint (job files only, a stale temporary file of an
+# interrupted write): --resume starts it over in that folder and removes the stale file; a
+# folder that is not a run folder is refused.
+early="$tmp/early/quickstart/x"
+mkdir -p "$early"
+cp "$folder/job.json" "$early/job.json"
+touch "$early/.checkpoint.json.tmp-999-1"
+"$TUNER" run "$SRC/jobs/examples/quickstart.json" --budget 30 --resume "$early" > /dev/null 2>&1
+test -e "$early/result.json" && test -e "$early/checkpoint.json"
+test ! -e "$early/.checkpoint.json.tmp-999-1"
+mkdir -p "$tmp/not-a-run"
+if "$TUNER" run "$SRC/jobs/examples/quickstart.json" --resume "$tmp/not-a-run" > /dev/null 2>&1; then
+  echo "resumed a folder that is not a run folder"; exit 1
+fi
+
 # 4. Bad job: exit 2, nothing written.
 echo '{"name": "../escape", "optimizers": [{"type": "pso", "populaton": 3}]}' > "$tmp/bad.json"
 set +e

@@ -101,9 +101,24 @@ int run_job(const RunOptions& opt) {
     // Run folder: new, or the one being resumed.
     if (root && !opt.resume_dir.empty()) {
       folder = opt.resume_dir;
-      const fs::path cp = folder / "checkpoint.json";
-      if (!fs::exists(cp))
-        throw std::runtime_error("cannot resume: " + cp.string() + " does not exist");
+      if (!fs::is_directory(folder) ||
+          !(fs::exists(folder / "checkpoint.json") || fs::exists(folder / "job.json")))
+        throw std::runtime_error("cannot resume: " + folder.string() +
+                                 " is not a run folder (it has neither checkpoint.json nor "
+                                 "job.json)");
+      // Temporary files of writes a kill interrupted (".checkpoint.json.tmp-<pid>-<n>").
+      for (const auto& entry : fs::directory_iterator(folder)) {
+        const std::string name = entry.path().filename().string();
+        if (name.size() > 1 && name[0] == '.' && name.find(".tmp-") != std::string::npos)
+          fs::remove(entry.path());
+      }
+      if (!fs::exists(folder / "checkpoint.json")) {
+        // Stopped before its first checkpoint: nothing to continue, so start it over here.
+        std::cerr << "tuner: " << (folder / "checkpoint.json").string()
+                  << " does not exist (the run stopped before its first batch ended): starting "
+                     "the run from the beginning in this folder\n";
+        write_job_files(pj, folder);
+      }
     } else if (root) {
       folder = make_run_folder(pj.job.outputs.dir, pj.job.name);
       write_job_files(pj, folder);
