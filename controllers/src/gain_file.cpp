@@ -143,9 +143,10 @@ GainRbfChannel parse_gain_rbf_channel(const json& j, const std::string& channel,
 GainFile parse_gain_file(const json& f) {
   if (!f.is_object()) bad("", "a gain file must be a JSON object" + got(f));
   const json& version = at(f, "schema_version", "");
-  if (!version.is_number_integer() || version.get<int>() != kGainFileSchemaVersion)
+  if (!version.is_number_integer() ||
+      (version.get<int>() != kGainFileSchemaVersion && version.get<int>() != 1))
     bad("/schema_version",
-        "expected " + std::to_string(kGainFileSchemaVersion) + ", got " + version.dump());
+        "expected 1 or " + std::to_string(kGainFileSchemaVersion) + ", got " + version.dump());
   GainFile g;
   g.controller_type = string_at(f, "controller_type", "");
   g.control_period = number_at(f, "control_period", "");
@@ -177,6 +178,7 @@ GainFile parse_gain_file(const json& f) {
     bad("/fractional", "must be an object or null" + got(g.fractional));
   g.settings = f.value("settings", json::object());
   if (!g.settings.is_object()) bad("/settings", "must be an object" + got(g.settings));
+  if (version.get<int>() == 1) g.settings = settings_of_version_1(g.settings);
   g.provenance = f.value("provenance", json::object());
   return g;
 }
@@ -229,13 +231,32 @@ FractionalSettings parse_fractional_settings(const json& f, const std::string& p
   if (f.contains("soe_tolerance")) s.soe_tolerance = number_at(f, "soe_tolerance", pointer);
   // alpha and caputo are templates that every fractional term replaces with its own order
   // and flag (FOSMC: alpha - 1 and 1 - alpha of its parameter alpha), so they are checked for
-  // being numbers only; older files carry the tuned alpha here (1.0 is then valid too).
+  // being numbers only (any value is valid there, the tuned alpha = 1.0 too).
   FractionalSettings check = s;
   check.alpha = -0.5;
   check.caputo = false;
   std::string why;
   if (!check.IsValid(&why)) bad(pointer, why);
   return s;
+}
+
+json settings_of_version_1(const json& settings) {
+  json out = settings.is_object() ? settings : json::object();
+  if (!out.contains("integral_action")) out["integral_action"] = false;
+  if (out.contains("rbf") && (out["rbf"].is_boolean() || out["rbf"].is_object())) {
+    json rbf = out["rbf"].is_boolean() ? json{{"enabled", out["rbf"].get<bool>()}} : out["rbf"];
+    for (const auto& [key, value] : {std::pair<const char*, json>{"input", "sliding_variable"},
+                                     {"leakage", 0.0},
+                                     {"weight_norm_bound", 50.0},
+                                     {"output_scale", 100.0}})
+      if (!rbf.contains(key)) rbf[key] = value;
+    out["rbf"] = rbf;
+  }
+  json& mpc = out["mpc"];
+  if (!mpc.is_object()) mpc = json::object();
+  if (!mpc.contains("max_base_acceleration")) mpc["max_base_acceleration"] = 3.0;
+  if (!mpc.contains("max_base_angular_acceleration")) mpc["max_base_angular_acceleration"] = 20.0;
+  return out;
 }
 
 json controller_settings_json(const ControllerSettings& s) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <limits>
 #include <regex>
 #include <stdexcept>
 
@@ -189,6 +190,8 @@ GainSet gain_set_from_record(const json& record, const std::string& optimizer,
     g.settings = controller["settings"];
     if (!g.settings.is_object()) bad("/controller/settings", "must be an object");
   }
+  if (record.value("schema_version", kRecordSchemaVersion) == 1)
+    g.settings = controllers::settings_of_version_1(g.settings);
 
   const json prov = record.value("provenance", json::object());
   g.provenance = {{"tool_version", prov.value("tool_version", std::string())},
@@ -280,8 +283,10 @@ std::string c_header(const GainSet& g, const HeaderOptions& options) {
   auto dbl = [single](double v, const std::string& what) {
     if (!std::isfinite(v)) bad(what, "must be finite");
     if (!single) return canonical_float(v);
+    if (std::abs(v) > static_cast<double>(std::numeric_limits<float>::max()))
+      bad(what, "is outside the float range");
     const float f = static_cast<float>(v);
-    if (!std::isfinite(f)) bad(what, "is outside the float range");
+    if (v != 0.0 && f == 0.0f) bad(what, "is below the float range (it would read as 0)");
     char buf[32];
     std::snprintf(buf, sizeof buf, "%.9g", static_cast<double>(f));  // reads back as f
     std::string s = buf;

@@ -154,8 +154,9 @@ json load_campaign(const std::filesystem::path& path) {
     throw std::runtime_error(file.string() + ": /format: expected \"" + kRecordFormat +
                              "\" (not a campaign record)");
   if (!record.contains("schema_version") || !record["schema_version"].is_number_integer() ||
-      record["schema_version"].get<int>() != kRecordSchemaVersion)
-    throw std::runtime_error(file.string() + ": /schema_version: expected " +
+      (record["schema_version"].get<int>() != kRecordSchemaVersion &&
+       record["schema_version"].get<int>() != 1))
+    throw std::runtime_error(file.string() + ": /schema_version: expected 1 or " +
                              std::to_string(kRecordSchemaVersion));
   if (!record.contains("runs") || !record["runs"].is_array())
     throw std::runtime_error(file.string() + ": /runs: must be an array");

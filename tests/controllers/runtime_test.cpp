@@ -58,7 +58,7 @@ json gain_file() {
   FractionalSettings f = s.fractional;
   f.h = s.control_period;
   f.alpha = 0.85;
-  return {{"schema_version", 1},
+  return {{"schema_version", 2},
           {"controller_type", "fosmc"},
           {"control_period", s.control_period},
           {"parameters", params},
@@ -131,6 +131,28 @@ TEST(RuntimeController, AlphaAtItsUpperBoundLoadsAndSteps) {
   json bad = file;
   bad["fractional"]["soe_tolerance"] = 0.5;
   EXPECT_THROW(RuntimeController::from_json(bad, model()), std::invalid_argument);
+}
+
+// A schema_version 1 file holds the settings as its job wrote them ({"rbf": true}) and no
+// ki_arm: it loads with the defaults of that version (no integral action, the network of s,
+// leakage 0, bound 50, output scale 100), not with today's.
+TEST(RuntimeController, Version1FilesLoadWithTheDefaultsOfVersion1) {
+  json file = gain_file();
+  file["schema_version"] = 1;
+  file["settings"] = {{"rbf", true}, {"switching", "sat"}};
+  json& params = file["parameters"];
+  for (size_t i = 0; i < params.size(); ++i)
+    if (params[i]["name"] == "ki_arm") params.erase(i);
+  const RuntimeController rt = RuntimeController::from_json(file, model());
+  const ControllerSettings& s = rt.controller().settings();
+  EXPECT_FALSE(s.integral_action);
+  EXPECT_EQ(s.rbf.input, RbfInput::kSlidingVariable);
+  EXPECT_EQ(s.rbf.leakage, 0.0);
+  EXPECT_EQ(s.rbf.weight_norm_bound, 50.0);
+  EXPECT_EQ(s.rbf.output_scale, 100.0);
+  EXPECT_EQ(s.mpc.max_base_acceleration, 3.0);
+  EXPECT_EQ(s.switching, SwitchingFunction::kSat);
+  EXPECT_EQ(rt.controller().parameter_index("ki_arm"), -1);
 }
 
 TEST(RuntimeController, StepGivesTheTorquesOfThePlainControllerAndResetRestarts) {
@@ -256,7 +278,8 @@ TEST(RuntimeController, BadFilesNameTheField) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const std::vector<BadCase> cases = {
       {"not an object", [](json& f) { f = json::array(); }, ": a gain file must be a JSON object"},
-      {"wrong version", [](json& f) { f["schema_version"] = 2; }, "/schema_version: expected 1"},
+      {"wrong version", [](json& f) { f["schema_version"] = 3; },
+       "/schema_version: expected 1 or 2, got 3"},
       {"no version", [](json& f) { f.erase("schema_version"); }, "/schema_version: missing"},
       {"unknown controller", [](json& f) { f["controller_type"] = "lqr"; },
        "/controller_type: unknown controller \"lqr\"; allowed: fosmc"},
@@ -344,7 +367,8 @@ TEST(RuntimeController, FromFilePrefixesThePathAndRejectsMalformedJson) {
     return std::string("(no error)");
   };
   EXPECT_EQ(message(broken).rfind(broken.string() + ": malformed JSON", 0), 0u);
-  EXPECT_EQ(message(wrong).rfind(wrong.string() + ": /schema_version: expected 1, got 7", 0), 0u);
+  EXPECT_EQ(message(wrong).rfind(wrong.string() + ": /schema_version: expected 1 or 2, got 7", 0),
+            0u);
   EXPECT_EQ(message(dir / "absent.json").rfind((dir / "absent.json").string() + ": cannot", 0), 0u);
   std::filesystem::remove_all(dir);
 }

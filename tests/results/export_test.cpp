@@ -93,7 +93,7 @@ TEST(GainSetFromRecord, DefaultNetworkWhenNoneWasFitted) {
 TEST(GainJson, RoundTripsExactly) {
   const GainSet g = gain_set_from_record(test::synthetic_record());
   const json file = json::parse(render_gains(g, GainFormat::kJson));
-  EXPECT_EQ(file["schema_version"], 1);
+  EXPECT_EQ(file["schema_version"], kGainFileSchemaVersion);
   EXPECT_EQ(file["controller_type"], "fosmc");
   EXPECT_EQ(file["parameters"][0]["name"], "alpha");
   const GainSet back = parse_gain_json(file);
@@ -107,7 +107,7 @@ TEST(GainJson, RoundTripsExactly) {
     EXPECT_NE(std::string(e.what()).find("/parameters/1/value"), std::string::npos);
   }
   bad = file;
-  bad["schema_version"] = 2;
+  bad["schema_version"] = 3;
   EXPECT_THROW(parse_gain_json(bad), std::invalid_argument);
 }
 

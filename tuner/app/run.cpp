@@ -113,6 +113,10 @@ int run_job(const RunOptions& opt) {
           fs::remove(entry.path());
       }
       if (!fs::exists(folder / "checkpoint.json")) {
+        // Only this job's folder: job.json holds the job as it was given.
+        if (read_json_file((folder / "job.json").string()) != given)
+          throw std::runtime_error("cannot resume: " + (folder / "job.json").string() +
+                                   " is another job than " + opt.job_path);
         // Stopped before its first checkpoint: nothing to continue, so start it over here.
         std::cerr << "tuner: " << (folder / "checkpoint.json").string()
                   << " does not exist (the run stopped before its first batch ended): starting "

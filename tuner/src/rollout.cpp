@@ -586,7 +586,7 @@ void RolloutRun::Impl::predict_measurement_delay() {
   // The shared estimator's latency compensation (plant::Sensing::predict_delay).
   const double hw = scenario.sensing.wheels.delay * T, hj = scenario.sensing.joints.delay * T;
   if (hw == 0.0 && hj == 0.0) return;
-  plant::coordinate_rates(model, in.q, in.eta, q_rates);
+  plant::coordinate_rates(nominal, in.q, in.eta, q_rates);  // the estimator's own model
   for (int i = 0; i < arm_q0; ++i) in.q(i) += hw * q_rates(i);
   for (int i = arm_q0; i < nq; ++i) in.q(i) += hj * q_rates(i);
 }
@@ -910,8 +910,9 @@ void traction_ratios(const Trace& tr, const plant::Model& model, Eigen::MatrixXd
       const double rate = (d - a) / (h0 + h1);
       const double accel = 2.0 * ((d - c) / h1 - (c - a) / h0) / (h0 + h1);
       const double friction = f.coulomb * std::tanh(rate / f.smoothing_velocity) + f.viscous * rate;
-      const double force =
-          (tr.tau_applied(w, k) - friction - b.wheel_spin_inertia * accel) / b.wheel_radius;
+      // The centred difference spans [t_k-1, t_k+1]: the torques held over its two periods.
+      const double torque = 0.5 * (tr.tau_applied(w, k - 1) + tr.tau_applied(w, k));
+      const double force = (torque - friction - b.wheel_spin_inertia * accel) / b.wheel_radius;
       out(w, k) = std::abs(force) / limit;
     }
   }

@@ -158,8 +158,8 @@ struct AukfSettings {
 /// factory and the job schema simple; each type reads the fields it documents.
 struct ControllerSettings {
   /// Fractional operator used by FOSMC for every fractional term; its `alpha` and `caputo`
-  /// fields are overridden per term, `h` is set to the control period. Default: GL short
-  /// memory of 1000 samples (1 s at 1 kHz).
+  /// fields are overridden per term, `h` is set to the control period. Default:
+  /// default_fractional_settings() (sum of exponentials, full memory; docs/fractional.md).
   FractionalSettings fractional = default_fractional_settings();
   double control_period = 1e-3;  ///< s, the period compute() will be called at. > 0
   SlidingSurface surface = SlidingSurface::kFractionalIntegral;

@@ -4,7 +4,7 @@
 //
 // Per channel c (wheels R, L and arm joints; see controller.hpp), with the measured error
 // e = q_ref - q and rate e_dot = qd_ref - eta, order 0 < alpha <= 1, and every fractional
-// term evaluated by a FractionalOperator (GL short memory by default, or Oustaloup):
+// term evaluated by a FractionalOperator (sum of exponentials by default, or GL or Oustaloup):
 //
 //   Caputo derivative (seed eq. 1 with n = 1):  D^alpha e = I^(1-alpha) e_dot,
 //     computed as the operator of order alpha - 1 (a fractional integral, no Caputo
@@ -15,7 +15,7 @@
 //     s = e_dot + lambda D^(alpha-1) e,             D^(alpha-1) = I^(1-alpha)
 //   so that s_dot = e_ddot + lambda D^alpha e. On s = 0, applying D^(1-alpha) gives
 //   D^(2-alpha) e = -lambda e: the error obeys the fractional first-order law of seed eq. 2
-//   in the order 2 - alpha in [1, 1.5) (Mittag-Leffler decay; alpha = 1: e_dot = -lambda e).
+//   in the order 2 - alpha in [1, 1.9] (Mittag-Leffler decay; alpha = 1: e_dot = -lambda e).
 //
 //   Seed form (SlidingSurface::kSeed):  s = e_dot + lambda D^alpha e.
 //   Then s_dot = e_ddot + lambda RL-D^alpha e_dot (d/dt I^(1-alpha) = RL D^alpha), so a

@@ -22,8 +22,16 @@
 
 namespace controllers {
 
-/// Version of the JSON gain file ("schema_version").
-inline constexpr int kGainFileSchemaVersion = 1;
+/// Version of the JSON gain file ("schema_version"). Version 2 files carry every structure
+/// setting; version 1 files (read as well) carry the settings as the job wrote them, which are
+/// completed with the defaults of version 1 (settings_of_version_1()).
+inline constexpr int kGainFileSchemaVersion = 2;
+
+/// The settings of a schema_version 1 gain file or record completed with the defaults that
+/// version was written with, where they differ from today's: no FOSMC integral action, an RBF
+/// network of s (sliding_variable) with leakage 0, weight_norm_bound 50 and output_scale 100,
+/// and the AUKF-NMPC base acceleration bounds 3 m/s^2 and 20 rad/s^2. Fields given win.
+nlohmann::json settings_of_version_1(const nlohmann::json& settings);
 
 /// One controller parameter with its tuned (or fixed) value.
 struct GainParameter {

@@ -15,7 +15,10 @@
 namespace results {
 
 /// Record layout version written by campaign_record() and accepted by load_campaign().
-inline constexpr int kRecordSchemaVersion = 1;
+/// 2: the controller's "settings" hold every structure setting. Version 1 records (read as
+/// well) hold the job's settings as given; gain_set_from_record() completes them with
+/// controllers::settings_of_version_1().
+inline constexpr int kRecordSchemaVersion = 2;
 /// Value of the record's "format" field.
 inline constexpr const char* kRecordFormat = "tuner-campaign-record";
 

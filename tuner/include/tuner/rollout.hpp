@@ -214,7 +214,8 @@ struct Metrics {
 /// Per drive wheel (rows R, L) and sample k (columns; 0 at the first and last sample, which
 /// have no centred difference): |F_k| / (mu N), where F_k = (tau_k - f(theta_dot_k) -
 /// I_spin theta_ddot_k) / r is the longitudinal tyre force that the wheel's spin balance
-/// requires (tau the applied torque, f the bearing friction, I_spin the wheel's spin inertia,
+/// requires (tau the applied torque, averaged over the two periods the centred difference
+/// spans, f the bearing friction, I_spin the wheel's spin inertia,
 /// r its radius; rates by centred differences of the wheel angle) and N = drive_load_share
 /// m g / 2 the wheel's static normal load (m with the payload). The rolling-contact model
 /// itself stays exact and never slips: a ratio above 1 marks a step at which a real wheel
