@@ -60,6 +60,20 @@ void BM_FosmcStepDefault(benchmark::State& st) {  // sum of exponentials (defaul
 }
 BENCHMARK(BM_FosmcStepDefault);
 
+// Times one rollout of `c` (default gains) on the default reference under `sc`; trace kept.
+void time_rollouts(benchmark::State& st, const controllers::Controller& c,
+                   const tuner::Scenario& sc, const tuner::SimulationSettings& sim,
+                   tuner::Trace& trace) {
+  const controllers::Params p = c.default_params();
+  const plant::Model truth = tuner::scenario_plant(model(), sc);
+  const tuner::PreparedReference ref =
+      tuner::prepare_reference(model(), tuner::default_reference(), sim);
+  for (auto _ : st) {
+    const auto r = tuner::rollout_prepared(truth, c, p, sc, ref, sim, &trace);
+    benchmark::DoNotOptimize(r.metrics.joint_rmse);
+  }
+}
+
 // range(0): operator (0 = default settings, 1 = GL with memory range(1), 2 = Oustaloup,
 // 3 = sum of exponentials with tolerance 10^-range(1)).
 void rbf_fosmc_rollout(benchmark::State& st, plant::Integrator integrator) {
@@ -79,14 +93,11 @@ void rbf_fosmc_rollout(benchmark::State& st, plant::Integrator integrator) {
   tuner::SimulationSettings sim;
   sim.integrator = integrator;
   const tuner::Scenario sc;
+  tuner::Trace trace;
+  time_rollouts(st, *c, sc, sim, trace);
   const plant::Model truth = tuner::scenario_plant(model(), sc);
   const tuner::PreparedReference ref =
       tuner::prepare_reference(model(), tuner::default_reference(), sim);
-  tuner::Trace trace;
-  for (auto _ : st) {
-    const auto r = tuner::rollout_prepared(truth, *c, p, sc, ref, sim, &trace);
-    benchmark::DoNotOptimize(r.metrics.joint_rmse);
-  }
   // Accuracy of the default operator settings against full memory (same rollout).
   controllers::ControllerSettings full = cs;
   full.fractional.method = controllers::FractionalSettings::GrunwaldLetnikov;
@@ -109,21 +120,13 @@ void BM_RbfFosmcRollout2sActuation(benchmark::State& st) {
   controllers::ControllerSettings cs;
   cs.rbf.enabled = true;
   const auto c = controllers::make_controller("fosmc", model(), cs);
-  const controllers::Params p = c->default_params();
-  tuner::SimulationSettings sim;
   tuner::Scenario sc;
   if (st.range(0) == 1) {
     sc.actuation = plant::Actuation::typical();
     sc.sensing = plant::Sensing::typical();
   }
-  const plant::Model truth = tuner::scenario_plant(model(), sc);
-  const tuner::PreparedReference ref =
-      tuner::prepare_reference(model(), tuner::default_reference(), sim);
   tuner::Trace trace;
-  for (auto _ : st) {
-    const auto r = tuner::rollout_prepared(truth, *c, p, sc, ref, sim, &trace);
-    benchmark::DoNotOptimize(r.metrics.joint_rmse);
-  }
+  time_rollouts(st, *c, sc, tuner::SimulationSettings{}, trace);
 }
 BENCHMARK(BM_RbfFosmcRollout2sActuation)->Unit(benchmark::kMillisecond)->Arg(0)->Arg(1);
 

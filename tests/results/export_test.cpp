@@ -180,6 +180,21 @@ TEST(Ros2Yaml, NodeParametersWithCanonicalFloats) {
   EXPECT_THROW(ros2_yaml(inf), std::invalid_argument);
 }
 
+// Compiles dir/main.c as C99 (-Wall -Wextra -Werror), runs it and returns its output; checks
+// that it also compiles as C++17.
+std::string compile_and_run_c(const std::filesystem::path& dir) {
+  const std::string d = dir.string();
+  EXPECT_EQ(std::system(("cc -std=c99 -Wall -Wextra -Werror -o " + d + "/c_prog " + d +
+                         "/main.c && " + d + "/c_prog > " + d + "/out.txt")
+                            .c_str()),
+            0);
+  EXPECT_EQ(
+      std::system(
+          ("c++ -std=c++17 -Wall -Wextra -Werror -fsyntax-only -x c++ " + d + "/main.c").c_str()),
+      0);
+  return read_file(dir / "out.txt");
+}
+
 TEST(CHeader, CompilesAsCAndCppAndHoldsTheValues) {
   GainSet g = gain_set_from_record(test::synthetic_record(), "", std::nullopt, "runs/a*/b");
   g.parameters[0].description = "nasty */ comment";
@@ -196,21 +211,13 @@ TEST(CHeader, CompilesAsCAndCppAndHoldsTheValues) {
                         "int main(void) { printf(\"%.17g %.17g %.17g %d\\n\", fosmc_k_arm, "
                         "fosmc_rbf_joint_1_weights[4], fosmc_fractional_h, "
                         "fosmc_fractional_memory_length); return 0; }\n");
-  const std::string d = dir.string();
-  ASSERT_EQ(std::system(("cc -std=c99 -Wall -Wextra -Werror -o " + d + "/c_prog " + d +
-                         "/main.c && " + d + "/c_prog > " + d + "/out.txt")
-                            .c_str()),
-            0);
+  const std::string out = compile_and_run_c(dir);
   const double k_arm =
       g.parameters[static_cast<size_t>(test::fosmc().parameter_index("k_arm"))].value;
   char expect[128];
   std::snprintf(expect, sizeof expect, "%.17g %.17g %.17g %d\n", k_arm, g.rbf[2].weights[4], 1e-3,
                 1000);
-  EXPECT_EQ(read_file(dir / "out.txt"), expect);
-  ASSERT_EQ(
-      std::system(
-          ("c++ -std=c++17 -Wall -Wextra -Werror -fsyntax-only -x c++ " + d + "/main.c").c_str()),
-      0);
+  EXPECT_EQ(out, expect);
   (void)ia;
 }
 
@@ -233,22 +240,14 @@ TEST(GainHeader, PrefixesKeepTwoSetsApartAndFloatConstantsRoundEachValue) {
                         "int main(void) { printf(\"%.17g %.17g %.17g\\n\", left_arm_k_arm, "
                         "(double)right_arm_k_arm, (double)right_arm_rbf_joint_1_weights[4]); "
                         "return 0; }\n");
-  const std::string d = dir.string();
-  ASSERT_EQ(std::system(("cc -std=c99 -Wall -Wextra -Werror -o " + d + "/c_prog " + d +
-                         "/main.c && " + d + "/c_prog > " + d + "/out.txt")
-                            .c_str()),
-            0);
+  const std::string out = compile_and_run_c(dir);
   const double k_arm =
       g.parameters[static_cast<size_t>(test::fosmc().parameter_index("k_arm"))].value;
   char expect[128];
   std::snprintf(expect, sizeof expect, "%.17g %.17g %.17g\n", k_arm,
                 static_cast<double>(static_cast<float>(k_arm)),
                 static_cast<double>(static_cast<float>(g.rbf[2].weights[4])));
-  EXPECT_EQ(read_file(dir / "out.txt"), expect);
-  ASSERT_EQ(
-      std::system(
-          ("c++ -std=c++17 -Wall -Wextra -Werror -fsyntax-only -x c++ " + d + "/main.c").c_str()),
-      0);
+  EXPECT_EQ(out, expect);
 }
 
 TEST(GainCsv, NameValueUnit) {
