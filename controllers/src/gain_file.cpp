@@ -227,7 +227,7 @@ FractionalSettings parse_fractional_settings(const json& f, const std::string& p
   s.omega_high = number_at(f, "omega_high", pointer);
   s.oustaloup_order = integer_at(f, "oustaloup_order", pointer);
   s.prewarp_frequency = number_at(f, "prewarp_frequency", pointer);
-  // Files written before soe_tolerance was recorded never used the SumOfExponentials method.
+  // soe_tolerance is optional: a file without it does not use the SumOfExponentials method.
   if (f.contains("soe_tolerance")) s.soe_tolerance = number_at(f, "soe_tolerance", pointer);
   // alpha and caputo are templates that every fractional term replaces with its own order
   // and flag (FOSMC: alpha - 1 and 1 - alpha of its parameter alpha), so they are checked for

@@ -181,7 +181,7 @@ GainSet gain_set_from_record(const json& record, const std::string& optimizer,
   if (alpha != g.parameters.end()) {
     // The operator's settings as the controller was built with them. Their alpha is a template
     // (each fractional term runs at its own order, alpha - 1 or 1 - alpha of the parameter
-    // alpha): writing the parameter there made an alpha = 1 file unloadable.
+    // alpha), so the parameter alpha is not written there.
     g.fractional = at(controller, "fractional", "/controller");
     g.fractional["h"] = g.control_period;
   }

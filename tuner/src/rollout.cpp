@@ -876,19 +876,40 @@ Metrics compute_metrics(const Trace& tr, const plant::Model& model,
         std::max(m.reversal_fraction, reversal_fraction(ta, reversal_deadband(limit)));
   }
   if (mobile) {
-    Eigen::MatrixXd ratio;
-    traction_ratios(tr, model, ratio);
-    const Eigen::VectorXd worst = ratio.colwise().maxCoeff();
-    m.peak_traction_ratio = worst.maxCoeff();
-    m.traction_loss_fraction =
-        N > 2 ? static_cast<double>((worst.array() > 1.0).count()) / (N - 2) : 0.0;
+    m.peak_traction_ratio = 0.0;
+    int lost = 0;
+    for (int k = 1; k + 1 < N; ++k) {
+      const double worst =
+          std::max(traction_ratio(tr, model, 0, k), traction_ratio(tr, model, 1, k));
+      m.peak_traction_ratio = std::max(m.peak_traction_ratio, worst);
+      lost += worst > 1.0;
+    }
+    m.traction_loss_fraction = N > 2 ? static_cast<double>(lost) / (N - 2) : 0.0;
   } else {
     m.peak_traction_ratio = m.traction_loss_fraction = kNaN;
   }
   return m;
 }
 
-// Metrics::peak_traction_ratio: the wheel's spin balance (rollout.hpp).
+// Metrics::peak_traction_ratio: the wheel's spin balance (rollout.hpp), at sample k of wheel w
+// (0 = R, 1 = L), 0 < k < samples - 1.
+double traction_ratio(const Trace& tr, const plant::Model& model, int w, int k) {
+  const plant::BaseParams& b = model.base();
+  const double limit = b.traction_coefficient * b.drive_load_share * model.total_mass() *
+                       model.gravity() / 2.0;   // mu N per drive wheel, N
+  const int qw = model.arm_q_offset() - 2 + w;  // theta_R, theta_L precede the arm
+  const double h0 = tr.t[static_cast<size_t>(k)] - tr.t[static_cast<size_t>(k - 1)];
+  const double h1 = tr.t[static_cast<size_t>(k + 1)] - tr.t[static_cast<size_t>(k)];
+  const double a = tr.q(qw, k - 1), c = tr.q(qw, k), d = tr.q(qw, k + 1);
+  plant::VecV rate = plant::VecV::Zero(model.nv()), friction;
+  rate(w) = (d - a) / (h0 + h1);
+  plant::friction_torques(model, rate, friction);  // the plant's own bearing friction
+  const double accel = 2.0 * ((d - c) / h1 - (c - a) / h0) / (h0 + h1);
+  // The centred difference spans [t_k-1, t_k+1]: the torques held over its two periods.
+  const double torque = 0.5 * (tr.tau_applied(w, k - 1) + tr.tau_applied(w, k));
+  return std::abs((torque - friction(w) - b.wheel_spin_inertia * accel) / b.wheel_radius) / limit;
+}
+
 void traction_ratios(const Trace& tr, const plant::Model& model, Eigen::MatrixXd& out) {
   const int N = tr.samples;
   if (model.fixed_base()) {
@@ -896,26 +917,8 @@ void traction_ratios(const Trace& tr, const plant::Model& model, Eigen::MatrixXd
     return;
   }
   out = Eigen::MatrixXd::Zero(2, N);
-  const plant::BaseParams& b = model.base();
-  const double normal =
-      b.drive_load_share * model.total_mass() * model.gravity() / 2.0;  // N per drive wheel
-  const double limit = b.traction_coefficient * normal;                 // N
-  const plant::Friction& f = b.wheel_friction;
-  const int q0 = model.arm_q_offset() - 2;  // theta_R, theta_L precede the arm
-  for (int w = 0; w < 2; ++w) {
-    for (int k = 1; k + 1 < N; ++k) {
-      const double h0 = tr.t[static_cast<size_t>(k)] - tr.t[static_cast<size_t>(k - 1)];
-      const double h1 = tr.t[static_cast<size_t>(k + 1)] - tr.t[static_cast<size_t>(k)];
-      const double a = tr.q(q0 + w, k - 1), c = tr.q(q0 + w, k), d = tr.q(q0 + w, k + 1);
-      const double rate = (d - a) / (h0 + h1);
-      const double accel = 2.0 * ((d - c) / h1 - (c - a) / h0) / (h0 + h1);
-      const double friction = f.coulomb * std::tanh(rate / f.smoothing_velocity) + f.viscous * rate;
-      // The centred difference spans [t_k-1, t_k+1]: the torques held over its two periods.
-      const double torque = 0.5 * (tr.tau_applied(w, k - 1) + tr.tau_applied(w, k));
-      const double force = (torque - friction - b.wheel_spin_inertia * accel) / b.wheel_radius;
-      out(w, k) = std::abs(force) / limit;
-    }
-  }
+  for (int w = 0; w < 2; ++w)
+    for (int k = 1; k + 1 < N; ++k) out(w, k) = traction_ratio(tr, model, w, k);
 }
 
 std::vector<std::pair<std::string, double>> Metrics::to_map() const {

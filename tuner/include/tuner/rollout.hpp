@@ -221,6 +221,9 @@ struct Metrics {
 /// itself stays exact and never slips: a ratio above 1 marks a step at which a real wheel
 /// would have slipped (docs/plant.md, Traction). `out` is 2 x samples; empty for a fixed base.
 void traction_ratios(const Trace& tr, const plant::Model& model, Eigen::MatrixXd& out);
+/// One entry of traction_ratios(): wheel w (0 = R, 1 = L) at sample k, 0 < k < samples - 1.
+/// No allocation.
+double traction_ratio(const Trace& tr, const plant::Model& model, int w, int k);
 
 /// Deadband of Metrics::reversal_fraction as a fraction of the channel's torque limit: a
 /// torque increment below 1 % of the actuator limit does not count as a direction (the jitter
