@@ -5,6 +5,8 @@
 #include <set>
 #include <stdexcept>
 
+#include "plant/model_json.hpp"
+
 namespace controllers {
 using nlohmann::json;
 
@@ -143,10 +145,10 @@ GainRbfChannel parse_gain_rbf_channel(const json& j, const std::string& channel,
 GainFile parse_gain_file(const json& f) {
   if (!f.is_object()) bad("", "a gain file must be a JSON object" + got(f));
   const json& version = at(f, "schema_version", "");
-  if (!version.is_number_integer() ||
-      (version.get<int>() != kGainFileSchemaVersion && version.get<int>() != 1))
+  if (!version.is_number_integer() || version.get<int>() < 1 ||
+      version.get<int>() > kGainFileSchemaVersion)
     bad("/schema_version",
-        "expected 1 or " + std::to_string(kGainFileSchemaVersion) + ", got " + version.dump());
+        "expected 1 to " + std::to_string(kGainFileSchemaVersion) + ", got " + version.dump());
   GainFile g;
   g.controller_type = string_at(f, "controller_type", "");
   g.control_period = number_at(f, "control_period", "");
@@ -180,7 +182,48 @@ GainFile parse_gain_file(const json& f) {
   if (!g.settings.is_object()) bad("/settings", "must be an object" + got(g.settings));
   if (version.get<int>() == 1) g.settings = settings_of_version_1(g.settings);
   g.provenance = f.value("provenance", json::object());
+  if (version.get<int>() >= 3) {
+    g.plant = at(f, "plant", "");
+    g.plant_hash = string_at(f, "plant_hash", "");
+    const std::string computed = plant::description_hash(gain_file_plant(g));
+    if (computed != g.plant_hash)
+      bad("/plant_hash", "\"" + g.plant_hash + "\" does not match /plant (its hash is \"" +
+                             computed + "\"): the file was edited in one place only");
+  }
   return g;
+}
+
+plant::ModelDescription gain_file_plant(const GainFile& file) {
+  if (file.plant.is_null())
+    bad("/plant",
+        "missing: the gain file (schema_version 1 or 2) does not say which plant it was "
+        "tuned on; give the nominal model");
+  if (!file.plant.is_object())
+    bad("/plant", "must be a plant description object" + got(file.plant));
+  std::vector<plant::ModelIssue> issues;
+  plant::ModelDescription d = plant::description_from_json(file.plant, "/plant", &issues);
+  if (!issues.empty()) bad(issues.front().path, issues.front().message);
+  return d;
+}
+
+void check_gain_file_plant(const GainFile& file, const plant::Model& nominal, PlantCheck check) {
+  if (file.plant.is_null() || check == PlantCheck::kAllowOther) return;
+  const std::string given = plant::description_hash(nominal.description());
+  if (given == file.plant_hash) return;
+  const json tuned = plant::description_to_json(gain_file_plant(file));
+  const json other = plant::description_to_json(nominal.description());
+  std::string where;
+  const json patch = json::diff(tuned, other);
+  if (!patch.empty()) {
+    const std::string path = patch[0].value("path", std::string());
+    const json::json_pointer ptr(path);
+    where = ": first difference at /plant" + path + " (" +
+            (tuned.contains(ptr) ? tuned[ptr].dump() : std::string("absent")) + " in the file, " +
+            (other.contains(ptr) ? other[ptr].dump() : std::string("absent")) + " given)";
+  }
+  bad("/plant", "the gains were tuned on plant " + file.plant_hash +
+                    ", the nominal model given is " + given + where +
+                    "; allow another plant explicitly to use them on it");
 }
 
 std::vector<std::string> channel_names(const plant::Model& nominal) {

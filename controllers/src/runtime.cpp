@@ -6,6 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "common/read_file.hpp"
 #include "plant/kinematics.hpp"
 
 namespace controllers {
@@ -61,7 +62,9 @@ Reference Reference::zeros(const plant::Model& nominal) {
 }
 
 std::unique_ptr<Controller> controller_from_gain_file(const GainFile& file,
-                                                      const plant::Model& nominal) {
+                                                      const plant::Model& nominal,
+                                                      PlantCheck plant_check) {
+  check_gain_file_plant(file, nominal, plant_check);
   bool known = false;
   std::string allowed;
   for (const auto& t : controller_types()) {
@@ -163,9 +166,12 @@ Params params_from_gain_file(const GainFile& file, const Controller& controller,
   return p;
 }
 
+RuntimeController::RuntimeController(const GainFile& file, GainPrecision precision)
+    : RuntimeController(file, plant::Model(gain_file_plant(file)), precision) {}
+
 RuntimeController::RuntimeController(const GainFile& file, const plant::Model& nominal,
-                                     GainPrecision precision)
-    : controller_(controller_from_gain_file(file, nominal)),
+                                     GainPrecision precision, PlantCheck plant_check)
+    : controller_(controller_from_gain_file(file, nominal, plant_check)),
       params_(params_from_gain_file(file, *controller_, precision)),
       state_(controller_->make_state(params_)),
       input_(ControlInput::zeros(controller_->nominal_model())),
@@ -174,28 +180,49 @@ RuntimeController::RuntimeController(const GainFile& file, const plant::Model& n
 }
 
 RuntimeController RuntimeController::from_json(const json& file, const plant::Model& nominal,
-                                               GainPrecision precision) {
-  return RuntimeController(parse_gain_file(file), nominal, precision);
+                                               GainPrecision precision, PlantCheck plant_check) {
+  return RuntimeController(parse_gain_file(file), nominal, precision, plant_check);
 }
 
-RuntimeController RuntimeController::from_file(const std::filesystem::path& path,
-                                               const plant::Model& nominal,
-                                               GainPrecision precision) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::invalid_argument(path.string() + ": cannot be read");
-  std::ostringstream text;
-  text << in.rdbuf();
-  json j;
+RuntimeController RuntimeController::from_json(const json& file, GainPrecision precision) {
+  return RuntimeController(parse_gain_file(file), precision);
+}
+
+namespace {
+
+json read_gain_file(const std::filesystem::path& path) {
+  std::string why;
+  const std::optional<std::string> text = common::read_bounded_file(path.string(), &why);
+  if (!text) throw std::invalid_argument(path.string() + ": " + why);
   try {
-    j = json::parse(text.str());
+    return json::parse(*text);
   } catch (const json::parse_error& e) {
     throw std::invalid_argument(path.string() + ": malformed JSON: " + e.what());
   }
+}
+
+template <typename Load>
+RuntimeController load_prefixed(const std::filesystem::path& path, Load load) {
+  const json j = read_gain_file(path);
   try {
-    return from_json(j, nominal, precision);
+    return load(j);
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(path.string() + ": " + e.what());
   }
+}
+
+}  // namespace
+
+RuntimeController RuntimeController::from_file(const std::filesystem::path& path,
+                                               const plant::Model& nominal, GainPrecision precision,
+                                               PlantCheck plant_check) {
+  return load_prefixed(
+      path, [&](const json& j) { return from_json(j, nominal, precision, plant_check); });
+}
+
+RuntimeController RuntimeController::from_file(const std::filesystem::path& path,
+                                               GainPrecision precision) {
+  return load_prefixed(path, [&](const json& j) { return from_json(j, precision); });
 }
 
 RuntimeController::RuntimeController(RuntimeController&&) noexcept = default;

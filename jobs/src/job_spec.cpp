@@ -7,6 +7,7 @@
 #include <set>
 #include <utility>
 
+#include "common/hash.hpp"
 #include "controllers/gain_file.hpp"
 #include "plant/model_json.hpp"
 
@@ -630,15 +631,7 @@ json resolved_json(const JobSpec& spec) {
 }
 
 std::string job_hash(const JobSpec& spec) {
-  const std::string text = resolved_json(spec).dump();
-  std::uint64_t h = 14695981039346656037ull;  // FNV-1a 64 offset basis
-  for (unsigned char c : text) {
-    h ^= c;
-    h *= 1099511628211ull;  // FNV prime
-  }
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-  return buf;
+  return common::fnv1a64_hex(resolved_json(spec).dump());
 }
 
 }  // namespace jobs

@@ -1,6 +1,7 @@
 // Job validation: JSON Schema (valijson) with rewritten messages, the plant parser, and the
 // semantic rules the schema cannot express. See jobs/validate.hpp.
 #include "jobs/validate.hpp"
+#include "common/read_file.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -995,14 +996,13 @@ int validate_files(const std::vector<std::string>& files, std::ostream& err) {
   int status = 0;
   for (const auto& f : files) {
     std::vector<JobIssue> issues;
-    std::ifstream in(f, std::ios::binary);
-    if (!in) {
-      issues.push_back({"", "cannot open the file (missing or unreadable)"});
+    std::string why;
+    const std::optional<std::string> text = common::read_bounded_file(f, &why);
+    if (!text) {
+      issues.push_back({"", why});
     } else {
-      std::ostringstream ss;
-      ss << in.rdbuf();
       try {
-        issues = validate(parse_json_text(ss.str(), f), f);
+        issues = validate(parse_json_text(*text, f), f);
       } catch (const JobError& e) {
         issues = e.issues();
       } catch (const std::exception& e) {

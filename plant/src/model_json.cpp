@@ -4,6 +4,8 @@
 #include <cmath>
 #include <set>
 
+#include "common/hash.hpp"
+
 namespace plant {
 namespace {
 
@@ -121,18 +123,43 @@ ModelDescription description_from_json(const json& j, const std::string& pointer
     if (r.object(a, p, {"mount", "links"})) {
       if (a.contains("mount")) {
         const std::string mp = p + "/mount";
-        if (r.object(a.at("mount"), mp, {"position", "rpy"})) {
+        if (r.object(a.at("mount"), mp, {"position", "rpy", "rotation"})) {
+          const json& mount = a.at("mount");
           Eigen::Vector3d pos = d.mount.translation();
           Eigen::Vector3d rpy = d.mount.linear().eulerAngles(2, 1, 0).reverse();
-          const bool has_rpy = a.at("mount").contains("rpy");
-          r.vec3(a.at("mount"), "position", mp, &pos);
-          r.vec3(a.at("mount"), "rpy", mp, &rpy);
+          const bool has_rpy = mount.contains("rpy");
+          r.vec3(mount, "position", mp, &pos);
+          r.vec3(mount, "rpy", mp, &rpy);
           d.mount.translation() = pos;
-          if (has_rpy) {
-            d.mount.linear() = (Eigen::AngleAxisd(rpy(2), Eigen::Vector3d::UnitZ()) *
-                                Eigen::AngleAxisd(rpy(1), Eigen::Vector3d::UnitY()) *
-                                Eigen::AngleAxisd(rpy(0), Eigen::Vector3d::UnitX()))
-                                   .toRotationMatrix();
+          const Eigen::Matrix3d from_rpy = (Eigen::AngleAxisd(rpy(2), Eigen::Vector3d::UnitZ()) *
+                                            Eigen::AngleAxisd(rpy(1), Eigen::Vector3d::UnitY()) *
+                                            Eigen::AngleAxisd(rpy(0), Eigen::Vector3d::UnitX()))
+                                               .toRotationMatrix();
+          if (has_rpy) d.mount.linear() = from_rpy;
+          if (mount.contains("rotation")) {
+            // The exact matrix (what a resolved job writes beside the rpy angles, which do not
+            // round-trip to the last bit); the rpy angles, when given too, must agree with it.
+            const json& R = mount.at("rotation");
+            Eigen::Matrix3d m;
+            bool ok = R.is_array() && R.size() == 3;
+            for (size_t i = 0; ok && i < 3; ++i) {
+              ok = R[i].is_array() && R[i].size() == 3;
+              for (size_t k = 0; ok && k < 3; ++k) {
+                ok = R[i][k].is_number() && std::isfinite(R[i][k].get<double>());
+                if (ok) m(static_cast<int>(i), static_cast<int>(k)) = R[i][k].get<double>();
+              }
+            }
+            if (!ok) {
+              r.add(mp + "/rotation", "must be 3 rows of 3 finite numbers (a rotation matrix)");
+            } else if ((m * m.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() >
+                           1e-9 ||
+                       std::abs(m.determinant() - 1.0) > 1e-9) {
+              r.add(mp + "/rotation", "must be a rotation matrix (orthonormal, determinant 1)");
+            } else if (has_rpy && (m - from_rpy).cwiseAbs().maxCoeff() > 1e-9) {
+              r.add(mp + "/rpy", "disagrees with /rotation (give one of them, or both alike)");
+            } else {
+              d.mount.linear() = m;
+            }
           }
         }
       }
@@ -229,28 +256,37 @@ json description_to_json(const ModelDescription& d) {
   }
   const BaseParams& b = d.base;
   const Eigen::Vector3d rpy = d.mount.linear().eulerAngles(2, 1, 0).reverse();
-  return json{
-      {"fixed_base", d.fixed_base},
-      {"gravity", d.gravity},
-      {"base",
-       {{"chassis_mass", b.chassis_mass},
-        {"chassis_yaw_inertia", b.chassis_yaw_inertia},
-        {"com_offset", b.com_offset},
-        {"wheel_radius", b.wheel_radius},
-        {"half_track", b.half_track},
-        {"wheel_mass", b.wheel_mass},
-        {"wheel_spin_inertia", b.wheel_spin_inertia},
-        {"motor_inertia", b.motor_inertia},
-        {"wheel_torque_limit", b.wheel_torque_limit},
-        {"traction_coefficient", b.traction_coefficient},
-        {"drive_load_share", b.drive_load_share},
-        {"wheel_friction", fr(b.wheel_friction)},
-        {"frontal_area", b.frontal_area},
-        {"drag_coefficient", b.drag_coefficient},
-        {"centre_of_pressure", v3(b.centre_of_pressure)}}},
-      {"arm",
-       {{"mount", {{"position", v3(d.mount.translation())}, {"rpy", v3(rpy)}}}, {"links", links}}},
-      {"payload", {{"mass", d.payload.mass}, {"offset", v3(d.payload.offset)}}}};
+  return json{{"fixed_base", d.fixed_base},
+              {"gravity", d.gravity},
+              {"base",
+               {{"chassis_mass", b.chassis_mass},
+                {"chassis_yaw_inertia", b.chassis_yaw_inertia},
+                {"com_offset", b.com_offset},
+                {"wheel_radius", b.wheel_radius},
+                {"half_track", b.half_track},
+                {"wheel_mass", b.wheel_mass},
+                {"wheel_spin_inertia", b.wheel_spin_inertia},
+                {"motor_inertia", b.motor_inertia},
+                {"wheel_torque_limit", b.wheel_torque_limit},
+                {"traction_coefficient", b.traction_coefficient},
+                {"drive_load_share", b.drive_load_share},
+                {"wheel_friction", fr(b.wheel_friction)},
+                {"frontal_area", b.frontal_area},
+                {"drag_coefficient", b.drag_coefficient},
+                {"centre_of_pressure", v3(b.centre_of_pressure)}}},
+              {"arm",
+               {{"mount",
+                 {{"position", v3(d.mount.translation())},
+                  {"rpy", v3(rpy)},
+                  {"rotation",
+                   {v3(d.mount.linear().row(0)), v3(d.mount.linear().row(1)),
+                    v3(d.mount.linear().row(2))}}}},
+                {"links", links}}},
+              {"payload", {{"mass", d.payload.mass}, {"offset", v3(d.payload.offset)}}}};
+}
+
+std::string description_hash(const ModelDescription& d) {
+  return common::fnv1a64_hex(description_to_json(d).dump());
 }
 
 }  // namespace plant

@@ -8,6 +8,8 @@
 #include <stdexcept>
 
 #include "controllers/rbf_network.hpp"
+#include "controllers/runtime.hpp"
+#include "plant/model_json.hpp"
 #include "results/number_format.hpp"
 #include "results/record.hpp"
 
@@ -99,6 +101,88 @@ std::vector<double> flatten(const std::vector<std::vector<double>>& m) {
   std::vector<double> v;
   for (const auto& row : m) v.insert(v.end(), row.begin(), row.end());
   return v;
+}
+
+/// One leaf of a JSON value as the text formats write it. Objects nest by key; an array of
+/// numbers (any nesting depth) is one leaf of its values in row-major order; the elements of
+/// any other array are siblings named "<key>_<index>".
+struct Leaf {
+  std::vector<std::string> path;
+  json value;         // a scalar (number, boolean, string, null) or a flat array of numbers
+  std::string shape;  // "3 x 3" for a nested array of numbers, else empty
+};
+
+bool numeric_array(const json& v, std::vector<size_t>* dims, size_t depth, json* flat) {
+  if (v.is_number()) {
+    flat->push_back(v);
+    return true;
+  }
+  if (!v.is_array() || v.empty()) return false;
+  if (dims->size() <= depth) dims->push_back(v.size());
+  if ((*dims)[depth] != v.size()) return false;  // ragged
+  for (const auto& e : v)
+    if (!numeric_array(e, dims, depth + 1, flat)) return false;
+  return true;
+}
+
+void flatten_into(const json& v, std::vector<std::string>& path, std::vector<Leaf>& out) {
+  if (v.is_object()) {
+    for (const auto& [key, value] : v.items()) {
+      path.push_back(key);
+      flatten_into(value, path, out);
+      path.pop_back();
+    }
+    return;
+  }
+  if (v.is_array()) {
+    std::vector<size_t> dims;
+    json flat = json::array();
+    if (numeric_array(v, &dims, 0, &flat)) {
+      std::string shape;
+      if (dims.size() > 1)
+        for (size_t d = 0; d < dims.size(); ++d)
+          shape += (d ? " x " : "") + std::to_string(dims[d]);
+      out.push_back({path, flat, shape});
+      return;
+    }
+    if (v.empty()) {
+      out.push_back({path, v, ""});
+      return;
+    }
+    const std::string key = path.back();
+    for (size_t i = 0; i < v.size(); ++i) {
+      path.back() = key + "_" + std::to_string(i);
+      flatten_into(v[i], path, out);
+    }
+    path.back() = key;
+    return;
+  }
+  out.push_back({path, v, ""});
+}
+
+/// The leaves of every structured block of a gain file beyond its parameters and networks:
+/// fractional, settings, plant_hash, plant (in that order; empty blocks left out).
+std::vector<Leaf> structure_leaves(const GainSet& g) {
+  std::vector<Leaf> out;
+  std::vector<std::string> path;
+  for (const auto& [key, block] : {std::pair<const char*, const json*>{"fractional", &g.fractional},
+                                   {"settings", &g.settings}}) {
+    if (!block->is_object()) continue;
+    path = {key};
+    flatten_into(*block, path, out);
+  }
+  if (!g.plant_hash.empty()) out.push_back({{"plant_hash"}, g.plant_hash, ""});
+  if (g.plant.is_object()) {
+    path = {"plant"};
+    flatten_into(g.plant, path, out);
+  }
+  return out;
+}
+
+std::string joined(const std::vector<std::string>& path, const std::string& sep) {
+  std::string s;
+  for (const auto& p : path) s += (s.empty() ? "" : sep) + p;
+  return s;
 }
 
 }  // namespace
@@ -193,6 +277,13 @@ GainSet gain_set_from_record(const json& record, const std::string& optimizer,
   if (record.value("schema_version", kRecordSchemaVersion) == 1)
     g.settings = controllers::settings_of_version_1(g.settings);
 
+  // The nominal plant: the job's plant section as resolved (every field explicit).
+  const json::json_pointer plant_ptr("/job_resolved/plant");
+  if (!record.contains(plant_ptr)) bad("/job_resolved/plant", "missing: the record names no plant");
+  g.plant = record[plant_ptr];
+  g.plant = plant::description_to_json(controllers::gain_file_plant(g));
+  g.plant_hash = plant::description_hash(controllers::gain_file_plant(g));
+
   const json prov = record.value("provenance", json::object());
   g.provenance = {{"tool_version", prov.value("tool_version", std::string())},
                   {"job_hash", prov.value("job_hash", std::string())},
@@ -204,10 +295,22 @@ GainSet gain_set_from_record(const json& record, const std::string& optimizer,
                   {"host", prov.value("host", std::string())},
                   {"finished_utc", prov.value("finished_utc", std::string())},
                   {"command", prov.value("command", std::string())}};
+  // The gain set must load as the runtime library loads it (known controller type, control
+  // period > 0, settings, values within their bounds, network sizes): a corrupted record gives
+  // no gain file.
+  try {
+    const plant::Model nominal(controllers::gain_file_plant(g));
+    const auto c = controllers::controller_from_gain_file(g, nominal);
+    controllers::params_from_gain_file(g, *c);
+  } catch (const std::invalid_argument& e) {
+    bad(rp, std::string("its gains do not load as a gain file: ") + e.what());
+  }
   return g;
 }
 
 json gain_json(const GainSet& g) {
+  if (g.plant.is_null() || g.plant_hash.empty())
+    bad("plant", "missing: a gain file names the nominal plant it was tuned on");
   json params = json::array();
   for (const auto& p : g.parameters)
     params.push_back({{"name", p.name},
@@ -224,6 +327,8 @@ json gain_json(const GainSet& g) {
           {"rbf", rbf},
           {"fractional", g.fractional},
           {"settings", g.settings},
+          {"plant", g.plant},
+          {"plant_hash", g.plant_hash},
           {"provenance", g.provenance}};
 }
 
@@ -245,10 +350,34 @@ std::string ros2_yaml(const GainSet& g, const std::string& node_name) {
     y += in + p.name + ": " + yaml_scalar(json(p.value), "parameter " + p.name);
     y += "  # " + comment_safe(p.unit) + (p.tuned ? ", tuned" : "") + "\n";
   }
-  if (g.fractional.is_object()) {
-    y += in + "fractional:\n";
-    for (const auto& [k, v] : g.fractional.items())
-      y += in + "  " + k + ": " + yaml_scalar(v, "fractional/" + k) + "\n";
+  y += in + "schema_version: " + std::to_string(kGainFileSchemaVersion) + "\n";
+  // Nested maps rebuilt from the leaves (depth first, so siblings are contiguous).
+  std::vector<std::string> open;
+  for (const Leaf& leaf : structure_leaves(g)) {
+    size_t common = 0;
+    while (common < open.size() && common + 1 < leaf.path.size() &&
+           open[common] == leaf.path[common])
+      ++common;
+    open.resize(common);
+    for (size_t d = common; d + 1 < leaf.path.size(); ++d) {
+      y += in + std::string(2 * d, ' ') + leaf.path[d] + ":\n";
+      open.push_back(leaf.path[d]);
+    }
+    const std::string pad = in + std::string(2 * (leaf.path.size() - 1), ' ');
+    const std::string& key = leaf.path.back();
+    const std::string what = joined(leaf.path, "/");
+    if (leaf.value.is_null() || (leaf.value.is_array() && leaf.value.empty())) {
+      // ROS 2 parameters have no null and no untyped empty array.
+      y += pad + "# " + key + ": " + leaf.value.dump() + "\n";
+    } else if (leaf.value.is_array()) {
+      std::string a = "[";
+      for (size_t i = 0; i < leaf.value.size(); ++i)
+        a += (i ? ", " : "") + yaml_scalar(leaf.value[i], what + "/" + std::to_string(i));
+      y += pad + key + ": " + a + "]" +
+           (leaf.shape.empty() ? "" : "  # " + leaf.shape + ", row-major") + "\n";
+    } else {
+      y += pad + key + ": " + yaml_scalar(leaf.value, what) + "\n";
+    }
   }
   if (!g.rbf.empty()) {
     y += in + "rbf:\n";
@@ -280,6 +409,7 @@ std::string c_header(const GainSet& g, const HeaderOptions& options) {
   const std::string guard = "TUNER_GAINS_" + upper + "_H";
   const bool single = options.float_constants;
   const std::string real = single ? "float" : "double";
+  const std::string unused = " TUNER_GAINS_UNUSED";
   auto dbl = [single](double v, const std::string& what) {
     if (!std::isfinite(v)) bad(what, "must be finite");
     if (!single) return canonical_float(v);
@@ -294,7 +424,8 @@ std::string c_header(const GainSet& g, const HeaderOptions& options) {
     return s + "f";
   };
   auto array = [&](const std::string& name, const std::vector<double>& v, const std::string& c) {
-    std::string s = "static const " + real + " " + name + "[" + std::to_string(v.size()) + "] = {";
+    std::string s = "static const " + real + " " + name + "[" + std::to_string(v.size()) + "]" +
+                    unused + " = {";
     for (size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + dbl(v[i], name);
     return s + "};" + (c.empty() ? "" : " /* " + comment_safe(c) + " */") + "\n";
   };
@@ -302,32 +433,54 @@ std::string c_header(const GainSet& g, const HeaderOptions& options) {
                   comment_safe(provenance_line(g)) +
                   ".\n * Do not edit: re-export with `tuner export`. No dependencies. */\n";
   h += "#ifndef " + guard + "\n#define " + guard + "\n\n";
-  h += "static const " + real + " " + prefix +
-       "_control_period = " + dbl(g.control_period, "control_period") + "; /* s */\n";
+  // A consumer compiled with -Wall -Werror uses some constants only (C warns of the others).
+  h += "#ifndef TUNER_GAINS_UNUSED\n#if defined(__GNUC__) || defined(__clang__)\n"
+       "#define TUNER_GAINS_UNUSED __attribute__((unused))\n#else\n"
+       "#define TUNER_GAINS_UNUSED\n#endif\n#endif\n\n";
+  h += "static const " + real + " " + prefix + "_control_period" + unused + " = " +
+       dbl(g.control_period, "control_period") + "; /* s */\n";
   for (const auto& p : g.parameters)
-    h += "static const " + real + " " + prefix + "_" + identifier(p.name) + " = " +
+    h += "static const " + real + " " + prefix + "_" + identifier(p.name) + unused + " = " +
          dbl(p.value, p.name) + "; /* " + comment_safe(p.unit + ": " + p.description) + " */\n";
-  if (g.fractional.is_object()) {
-    h += "\n/* Fractional operator at the control period. */\n";
-    for (const auto& [k, v] : g.fractional.items()) {
-      const std::string name = prefix + "_fractional_" + identifier(k);
-      if (v.is_number_float())
-        h += "static const " + real + " " + name + " = " + dbl(v.get<double>(), name) + ";\n";
-      else if (v.is_number_integer())
-        h += "static const int " + name + " = " + v.dump() + ";\n";
-      else if (v.is_boolean())
-        h += "static const int " + name + " = " + (v.get<bool>() ? "1" : "0") + ";\n";
-      else if (v.is_string())
-        h += "static const char " + name + "[] = " + json(v).dump() + ";\n";
+  h += "\n/* Structure: the fractional operator at the control period (its alpha is a template,\n"
+       " * each term runs at its own order), every structure setting, and the nominal plant the\n"
+       " * gains were tuned on (plant_hash identifies it). Booleans are 0 / 1. */\n";
+  h += "static const int " + prefix + "_schema_version" + unused + " = " +
+       std::to_string(kGainFileSchemaVersion) + ";\n";
+  for (const Leaf& leaf : structure_leaves(g)) {
+    const std::string name = prefix + "_" + identifier(joined(leaf.path, "_"));
+    const json& v = leaf.value;
+    if (v.is_null() || (v.is_array() && v.empty())) {
+      h += "/* " + name + ": " + v.dump() + " */\n";
+    } else if (v.is_array()) {
+      bool integers = true;
+      for (const auto& e : v) integers = integers && e.is_number_integer();
+      std::string s = "static const " + std::string(integers ? "int" : real) + " " + name + "[" +
+                      std::to_string(v.size()) + "]" + unused + " = {";
+      for (size_t i = 0; i < v.size(); ++i)
+        s += (i ? ", " : "") + (integers ? v[i].dump() : dbl(v[i].get<double>(), name));
+      h += s + "};" + (leaf.shape.empty() ? "" : " /* " + leaf.shape + ", row-major */") + "\n";
+    } else if (v.is_number_float()) {
+      h +=
+          "static const " + real + " " + name + unused + " = " + dbl(v.get<double>(), name) + ";\n";
+    } else if (v.is_number_integer()) {
+      h += "static const int " + name + unused + " = " + v.dump() + ";\n";
+    } else if (v.is_boolean()) {
+      h += "static const int " + name + unused + " = " + (v.get<bool>() ? "1" : "0") + ";\n";
+    } else if (v.is_string()) {
+      h += "static const char " + name + "[]" + unused + " = " + json(v).dump() + ";\n";
     }
   }
   if (!g.rbf.empty()) {
     h += "\n/* RBF networks per channel; centres row-major (inputs x hidden). */\n";
-    h += "static const int " + prefix + "_rbf_channels = " + std::to_string(g.rbf.size()) + ";\n";
+    h += "static const int " + prefix + "_rbf_channels" + unused + " = " +
+         std::to_string(g.rbf.size()) + ";\n";
     for (const auto& c : g.rbf) {
       const std::string n = prefix + "_rbf_" + identifier(c.channel);
-      h += "static const int " + n + "_inputs = " + std::to_string(c.inputs()) + ";\n";
-      h += "static const int " + n + "_hidden = " + std::to_string(c.hidden()) + ";\n";
+      h +=
+          "static const int " + n + "_inputs" + unused + " = " + std::to_string(c.inputs()) + ";\n";
+      h +=
+          "static const int " + n + "_hidden" + unused + " = " + std::to_string(c.hidden()) + ";\n";
       h += array(n + "_centres", flatten(c.centres), "");
       h += array(n + "_widths", c.widths, "");
       h += array(n + "_weights", c.weights, "");
@@ -344,9 +497,33 @@ std::string gain_csv(const GainSet& g) {
     for (char ch : s) q += ch == '"' ? std::string("\"\"") : std::string(1, ch);
     return q + "\"";
   };
+  auto cell = [&](const json& v) {
+    if (v.is_number_float()) return shortest(v.get<double>());
+    if (v.is_string()) return field(v.get<std::string>());
+    return v.dump();  // integers, booleans, null
+  };
   std::string out = "name,value,unit\n";
   for (const auto& p : g.parameters)
     out += field(p.name) + "," + shortest(p.value) + "," + field(p.unit) + "\n";
+  // Then everything else, one value per row: "block.key" names (a parameter name has no dot),
+  // array elements as name[i] (row-major).
+  auto row = [&](const std::string& name, const json& v, const std::string& unit) {
+    out += field(name) + "," + cell(v) + "," + field(unit) + "\n";
+  };
+  auto rows = [&](const std::string& name, const json& v, const std::string& unit) {
+    if (!v.is_array()) return row(name, v, unit);
+    for (size_t i = 0; i < v.size(); ++i) row(name + "[" + std::to_string(i) + "]", v[i], unit);
+  };
+  row("schema_version", kGainFileSchemaVersion, "");
+  row("controller_type", g.controller_type, "");
+  row("control_period", g.control_period, "s");
+  for (const Leaf& leaf : structure_leaves(g)) rows(joined(leaf.path, "."), leaf.value, "");
+  for (const auto& c : g.rbf) {
+    const std::string n = "rbf." + c.channel + ".";
+    rows(n + "centres", flatten(c.centres), "");
+    rows(n + "widths", c.widths, "");
+    rows(n + "weights", c.weights, "");
+  }
   return out;
 }
 

@@ -1,4 +1,5 @@
 #include "results/files.hpp"
+#include "common/read_file.hpp"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -82,12 +83,10 @@ void write_file_atomically(const fs::path& path, std::string_view content) {
 }
 
 std::string read_file(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path.string() + ": cannot open for reading");
-  std::ostringstream s;
-  s << in.rdbuf();
-  if (in.bad()) throw std::runtime_error(path.string() + ": read failed");
-  return s.str();
+  std::string why;
+  std::optional<std::string> text = common::read_bounded_file(path.string(), &why);
+  if (!text) throw std::runtime_error(path.string() + ": " + why);
+  return std::move(*text);
 }
 
 bool is_valid_folder_name(const std::string& name) {

@@ -27,14 +27,19 @@ done
 folder=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["run_folder"])' "$tmp/quickstart.json")
 test -s "$folder/report.html"
 grep -q "<svg" "$folder/report.html"
-"$TUNER" export "$folder" --format ros2 | grep -q "ros__parameters:"
+# (Exports go to a file first: grep -q stops reading at the first match.)
+"$TUNER" export "$folder" --format ros2 > "$tmp/gains.yaml"
+grep -q "ros__parameters:" "$tmp/gains.yaml"
 # A job name with '-' exports a sanitised node name (as gains.yaml has it), or the one given.
 cmp_folder=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["run_folder"])' "$tmp/optimizer-comparison.json")
-"$TUNER" export "$cmp_folder" --format ros2 | grep -qx 'optimizer_comparison:'
-"$TUNER" export "$cmp_folder" --format ros2 --node-name '/**' | grep -qx '/\*\*:'
+"$TUNER" export "$cmp_folder" --format ros2 > "$tmp/cmp.yaml"
+grep -qx 'optimizer_comparison:' "$tmp/cmp.yaml"
+"$TUNER" export "$cmp_folder" --format ros2 --node-name '/**' > "$tmp/any.yaml"
+grep -qx '/\*\*:' "$tmp/any.yaml"
 # The quick start's gains load in the runtime library (tuner simulate --gains reads them with it).
 "$TUNER" simulate "$SRC/jobs/examples/quickstart.json" --gains "$folder/gains.json" > /dev/null
-"$TUNER" export "$folder" --format header | grep -q "static const double"
+"$TUNER" export "$folder" --format header > "$tmp/gains.h"
+grep -q "static const double" "$tmp/gains.h"
 "$TUNER" export "$folder" --format json | python3 -c 'import json,sys; g=json.load(sys.stdin); assert g["controller_type"] == "fosmc", g.keys()'
 "$TUNER" compare "$(dirname "$folder")" --json | python3 -c 'import json,sys; json.load(sys.stdin)'
 # runs/<job>/latest links to the newest run folder; compare counts that run once.

@@ -120,6 +120,15 @@ test "$(status_of "$(curl -sS -o /dev/null -w '%{http_code}' --path-as-is "$BASE
 test "$(status_of "$(api GET "/jobs/..%2F..%2Fetc%2Fpasswd/result")")" = 404
 ok "path-like names and absolute outputs.dir rejected, no path outside the data folder"
 
+# Bytes that are not UTF-8 in an id or a query: a 4xx whose body is valid UTF-8 JSON.
+for path in "/jobs/%ff" "/jobs?state=%ff" "/jobs/%ff/gains?format=%ff" "/jobs/x/gains?format=%ff"; do
+  out=$(api GET "$path")
+  code=$(status_of "$out")
+  test "$code" -ge 400 -a "$code" -lt 500 || { echo "$path: $code"; exit 1; }
+  body_of "$out" | "$PY" -c 'import json, sys; json.loads(sys.stdin.buffer.read().decode("utf-8"))["error"]'
+done
+ok "bytes that are not UTF-8 in ids and queries: 4xx with a UTF-8 JSON body"
+
 # 6. One server per database.
 set +e
 "$TUNER" serve --db "$tmp/jobs.db" --port 0 2> "$tmp/second.log"

@@ -1,6 +1,6 @@
-// Loads a gains.json for the default robot and steps the tuned controller for one second
-// holding the start pose; prints the last torque command (N m, one value per input).
-// Usage: consumer gains.json
+// Loads a gains.json and steps the tuned controller for one second on the plant the gains were
+// tuned on (the file carries it), holding the start pose; prints the last torque command (N m,
+// one value per input). Usage: consumer gains.json
 #include <cstdio>
 
 #include "controllers/runtime.hpp"
@@ -10,8 +10,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "usage: consumer gains.json\n");
     return 2;
   }
-  const plant::Model nominal(plant::default_description());
-  controllers::RuntimeController rt = controllers::RuntimeController::from_file(argv[1], nominal);
+  controllers::RuntimeController rt = controllers::RuntimeController::from_file(argv[1]);
+  const plant::Model& nominal = rt.controller().nominal_model();
   controllers::Measurement x = controllers::Measurement::zeros(nominal);
   controllers::Reference r = controllers::Reference::zeros(nominal);
   rt.reset(x);

@@ -17,6 +17,7 @@
 
 #include "../support/counting_new.hpp"
 #include "plant/model.hpp"
+#include "plant/model_json.hpp"
 
 namespace controllers {
 namespace {
@@ -58,13 +59,15 @@ json gain_file() {
   FractionalSettings f = s.fractional;
   f.h = s.control_period;
   f.alpha = 0.85;
-  return {{"schema_version", 2},
+  return {{"schema_version", 3},
           {"controller_type", "fosmc"},
           {"control_period", s.control_period},
           {"parameters", params},
           {"rbf", rbf},
           {"fractional", fractional_settings_json(f)},
           {"settings", {{"rbf", {{"input", "sliding_variable"}}}, {"switching", "sat"}}},
+          {"plant", plant::description_to_json(model().description())},
+          {"plant_hash", plant::description_hash(model().description())},
           {"provenance", json::object()}};
 }
 
@@ -278,8 +281,14 @@ TEST(RuntimeController, BadFilesNameTheField) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const std::vector<BadCase> cases = {
       {"not an object", [](json& f) { f = json::array(); }, ": a gain file must be a JSON object"},
-      {"wrong version", [](json& f) { f["schema_version"] = 3; },
-       "/schema_version: expected 1 or 2, got 3"},
+      {"wrong version", [](json& f) { f["schema_version"] = 4; },
+       "/schema_version: expected 1 to 3, got 4"},
+      {"no plant", [](json& f) { f.erase("plant"); }, "/plant: missing"},
+      {"bad plant", [](json& f) { f["plant"]["arm"]["links"][0]["mass"] = -1.0; },
+       "/plant/arm/links/0/mass: "},
+      {"plant hash edited", [](json& f) { f["plant_hash"] = "0000000000000000"; },
+       "/plant_hash: \"0000000000000000\" does not match /plant"},
+      {"plant edited", [](json& f) { f["plant"]["gravity"] = 9.8; }, "/plant_hash: "},
       {"no version", [](json& f) { f.erase("schema_version"); }, "/schema_version: missing"},
       {"unknown controller", [](json& f) { f["controller_type"] = "lqr"; },
        "/controller_type: unknown controller \"lqr\"; allowed: fosmc"},
@@ -347,6 +356,73 @@ TEST(RuntimeController, BadFilesNameTheField) {
   }
 }
 
+// The plant a gain file was tuned on: loading without a model builds that plant; a model that
+// differs in one coefficient is refused naming the field and both values, unless another plant
+// is allowed explicitly; a file without a plant (schema_version 2) cannot be checked.
+TEST(RuntimeController, RefusesAnotherNominalPlantUnlessAllowed) {
+  const json file = gain_file();
+  const RuntimeController own = RuntimeController::from_json(file);
+  EXPECT_EQ(plant::description_hash(own.controller().nominal_model().description()),
+            file["plant_hash"].get<std::string>());
+  const RuntimeController given = RuntimeController::from_json(file, model());
+  EXPECT_EQ(own.params().values, given.params().values);
+
+  plant::ModelDescription heavier = model().description();
+  heavier.links[1].mass *= 1.1;
+  const plant::Model other(heavier);
+  try {
+    RuntimeController::from_json(file, other);
+    ADD_FAILURE() << "another plant was accepted";
+  } catch (const std::invalid_argument& e) {
+    const std::string msg = e.what();
+    EXPECT_EQ(
+        msg.rfind("/plant: the gains were tuned on plant " + file["plant_hash"].get<std::string>() +
+                      ", the nominal model given is " + plant::description_hash(heavier) +
+                      ": first difference at /plant/arm/links/1/mass (1.5 in the file, " +
+                      json(heavier.links[1].mass).dump() + " given)",
+                  0),
+        0u)
+        << msg;
+  }
+  const RuntimeController allowed =
+      RuntimeController::from_json(file, other, GainPrecision::kDouble, PlantCheck::kAllowOther);
+  EXPECT_EQ(allowed.controller().nominal_model().description().links[1].mass,
+            heavier.links[1].mass);
+
+  json v2 = file;
+  v2["schema_version"] = 2;
+  v2.erase("plant");
+  v2.erase("plant_hash");
+  EXPECT_NO_THROW(RuntimeController::from_json(v2, other));  // nothing to check
+  try {
+    RuntimeController::from_json(v2);
+    ADD_FAILURE() << "a file without a plant was loaded without a model";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("/plant: missing", 0), 0u) << e.what();
+  }
+}
+
+// The plant's JSON form is a fixed point (so its hash identifies it): parsing what
+// description_to_json writes gives the same description, bit for bit, for the presets and a
+// mount rotation that rpy angles do not round-trip (a quarter turn).
+TEST(PlantHash, DescriptionJsonIsAFixedPoint) {
+  for (const plant::ModelDescription& d :
+       {plant::default_description(), plant::fixed_arm_description(),
+        plant::base_only_description()}) {
+    std::vector<plant::ModelIssue> issues;
+    const plant::ModelDescription back =
+        plant::description_from_json(plant::description_to_json(d), "/plant", &issues);
+    ASSERT_TRUE(issues.empty()) << issues.front().path << ": " << issues.front().message;
+    EXPECT_EQ(plant::description_to_json(back), plant::description_to_json(d));
+    EXPECT_EQ(plant::description_hash(back), plant::description_hash(d));
+    EXPECT_EQ(back.mount.matrix(), d.mount.matrix());
+  }
+  plant::ModelDescription d = plant::default_description();
+  const std::string h = plant::description_hash(d);
+  d.gravity = 9.80665;
+  EXPECT_NE(plant::description_hash(d), h);
+}
+
 TEST(RuntimeController, FromFilePrefixesThePathAndRejectsMalformedJson) {
   const auto dir =
       std::filesystem::temp_directory_path() / ("runtime_test_" + std::to_string(::getpid()));
@@ -367,7 +443,7 @@ TEST(RuntimeController, FromFilePrefixesThePathAndRejectsMalformedJson) {
     return std::string("(no error)");
   };
   EXPECT_EQ(message(broken).rfind(broken.string() + ": malformed JSON", 0), 0u);
-  EXPECT_EQ(message(wrong).rfind(wrong.string() + ": /schema_version: expected 1 or 2, got 7", 0),
+  EXPECT_EQ(message(wrong).rfind(wrong.string() + ": /schema_version: expected 1 to 3, got 7", 0),
             0u);
   EXPECT_EQ(message(dir / "absent.json").rfind((dir / "absent.json").string() + ": cannot", 0), 0u);
   std::filesystem::remove_all(dir);

@@ -80,6 +80,34 @@ TEST(GainSetFromRecord, DefaultsToTheBestRunAndUsesTheControllerDescription) {
   }
 }
 
+// A corrupted record gives no gain file: the gain set must load as the runtime loads it.
+TEST(GainSetFromRecord, RefusesARecordWhoseGainsDoNotLoad) {
+  const json good = test::synthetic_record();
+  auto error = [](const json& record) {
+    try {
+      gain_set_from_record(record);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  json r = good;
+  r["controller"]["type"] = "warp";
+  EXPECT_NE(error(r).find("its gains do not load as a gain file: /controller_type: unknown "
+                          "controller \"warp\""),
+            std::string::npos)
+      << error(r);
+  r = good;
+  r["controller"]["control_period"] = -1.0;
+  EXPECT_NE(error(r).find("/control_period: must be finite and > 0"), std::string::npos)
+      << error(r);
+  r = good;
+  for (auto& run : r["runs"]) run["best_values"][0] = 7.0;  // alpha outside [0.1, 1]
+  EXPECT_NE(error(r).find("/parameters/0/value: 7 (alpha, -): must be finite and in"),
+            std::string::npos)
+      << error(r);
+}
+
 TEST(GainSetFromRecord, DefaultNetworkWhenNoneWasFitted) {
   json r = test::synthetic_record();
   for (auto& run : r["runs"]) run["best_rbf"] = json::array();
@@ -107,7 +135,7 @@ TEST(GainJson, RoundTripsExactly) {
     EXPECT_NE(std::string(e.what()).find("/parameters/1/value"), std::string::npos);
   }
   bad = file;
-  bad["schema_version"] = 3;
+  bad["schema_version"] = kGainFileSchemaVersion + 1;
   EXPECT_THROW(parse_gain_json(bad), std::invalid_argument);
 }
 
@@ -229,7 +257,9 @@ TEST(GainHeader, PrefixesKeepTwoSetsApartAndFloatConstantsRoundEachValue) {
   const std::string left = c_header(g, {"left_arm", false});
   const std::string right = c_header(g, {"right_arm", true});
   EXPECT_NE(left.find("#ifndef TUNER_GAINS_LEFT_ARM_H"), std::string::npos);
-  EXPECT_NE(right.find("static const float right_arm_k_arm = "), std::string::npos) << right;
+  EXPECT_NE(right.find("static const float right_arm_k_arm TUNER_GAINS_UNUSED = "),
+            std::string::npos)
+      << right;
   EXPECT_THROW(c_header(g, {"left-arm", false}), std::invalid_argument);
   EXPECT_THROW(c_header(g, {"9lives", false}), std::invalid_argument);
   const auto dir = test::temp_dir("two_headers");
@@ -256,7 +286,13 @@ TEST(GainCsv, NameValueUnit) {
   g.parameters = {{"kp", 2.0, "N m/rad", "", true},
                   {"ki", 0.1, "N m/(rad s)", "", false},
                   {"odd", 1e-05, "a,b", "", false}};
-  EXPECT_EQ(gain_csv(g), "name,value,unit\nkp,2,N m/rad\nki,0.1,N m/(rad s)\nodd,1e-05,\"a,b\"\n");
+  g.control_period = 2e-3;
+  g.settings = {{"feedforward", "gravity"}, {"fuzzy_kp_rules", {1, -1}}};
+  EXPECT_EQ(gain_csv(g),
+            "name,value,unit\nkp,2,N m/rad\nki,0.1,N m/(rad s)\nodd,1e-05,\"a,b\"\n"
+            "schema_version,3,\ncontroller_type,pid,\ncontrol_period,0.002,s\n"
+            "settings.feedforward,gravity,\nsettings.fuzzy_kp_rules[0],1,\n"
+            "settings.fuzzy_kp_rules[1],-1,\n");
   EXPECT_EQ(gain_format_from_string("yaml"), GainFormat::kRos2);
   EXPECT_EQ(gain_file_name(GainFormat::kHeader), "gains.h");
   EXPECT_THROW(gain_format_from_string("xml"), std::invalid_argument);

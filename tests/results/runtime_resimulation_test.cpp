@@ -1,4 +1,4 @@
-// Issue 5: the exported gains, loaded by the runtime library (controllers/runtime.hpp),
+// The exported gains, loaded by the runtime library (controllers/runtime.hpp),
 // reproduce the tuned run. A quickstart-like problem (RBF-FOSMC, five tuned gains, nominal and
 // 300 g payload tuning scenarios plus a held-out wind scenario) is tuned in-process with a tiny
 // PSO budget; sensor noise on the payload scenario and random gusts on the held-out one make
@@ -20,6 +20,7 @@
 #include "common/random.hpp"
 #include "controllers/runtime.hpp"
 #include "plant/disturbance.hpp"
+#include "plant/model_json.hpp"
 #include "results/export.hpp"
 #include "results/record.hpp"
 #include "tuner/campaign.hpp"
@@ -78,8 +79,9 @@ Tuned tune(const tuner::TuningProblem& pb) {
   pso.options = {{"population", 4}};
   std::vector<tuner::RunResult> runs = {tuner::run_tuning(ev, pso, 3, 0, 8)};
   const json record = campaign_record(
-      {{"name", "runtime-test"}}, {{"name", "runtime-test"}}, Provenance{}, runs,
-      {{"controller", controller_json(ev.controller())}, {"failure_penalty", 100.0}});
+      {{"name", "runtime-test"}},
+      {{"name", "runtime-test"}, {"plant", plant::description_to_json(pb.plant)}}, Provenance{},
+      runs, {{"controller", controller_json(ev.controller())}, {"failure_penalty", 100.0}});
   const json on_disk = json::parse(record.dump(2));
   return {on_disk, json::parse(gain_json(gain_set_from_record(on_disk)).dump(2))};
 }

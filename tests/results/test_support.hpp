@@ -14,6 +14,7 @@
 
 #include "controllers/controller.hpp"
 #include "plant/model.hpp"
+#include "plant/model_json.hpp"
 #include "results/record.hpp"
 #include "tuner/campaign.hpp"
 
@@ -34,6 +35,7 @@ inline const controllers::Controller& fosmc() {
   static const auto controller = [] {
     controllers::ControllerSettings s;
     s.rbf.enabled = true;
+    s.rbf.input = controllers::RbfInput::kSlidingVariable;  // the one-input networks below
     return controllers::make_controller("fosmc", model, s);
   }();
   return *controller;
@@ -110,6 +112,7 @@ inline nlohmann::json synthetic_record(std::vector<tuner::RunResult>* runs_out =
   const nlohmann::json job = {{"name", "fosmc-circle"}, {"controller", {{"type", "fosmc"}}}};
   nlohmann::json resolved = job;
   resolved["objective"] = {{"failure_penalty", 100.0}};
+  resolved["plant"] = plant::description_to_json(plant::default_description());
   const nlohmann::json extra = {{"controller", controller_json(fosmc())},
                                 {"failure_penalty", 100.0}};
   if (runs_out) *runs_out = runs;

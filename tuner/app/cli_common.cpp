@@ -1,5 +1,6 @@
 #include "cli_common.hpp"
 
+#include "common/read_file.hpp"
 #include "results/files.hpp"
 
 #include <unistd.h>
@@ -16,14 +17,20 @@ InputError::InputError(std::string file, std::vector<InputIssue> issues)
       file_(std::move(file)),
       issues_(std::move(issues)) {}
 
+InputError pointer_error(const std::string& file, const std::invalid_argument& e) {
+  const std::string what = e.what();
+  const size_t colon = what.find(": ");
+  if (colon == std::string::npos || what.empty() || what[0] != '/')
+    return InputError(file, {{"", what}});
+  return InputError(file, {{what.substr(0, colon), what.substr(colon + 2)}});
+}
+
 nlohmann::json read_json_file(const std::string& path) {
-  std::ifstream in(path);
-  if (!in)
-    throw InputError(path, {{"", "cannot open the file (does it exist and is it readable?)"}});
-  std::stringstream ss;
-  ss << in.rdbuf();
+  std::string why;
+  const std::optional<std::string> text = common::read_bounded_file(path, &why);
+  if (!text) throw InputError(path, {{"", why}});
   try {
-    return nlohmann::json::parse(ss.str());
+    return nlohmann::json::parse(*text);
   } catch (const nlohmann::json::parse_error& e) {
     throw InputError(path, {{"", std::string("malformed JSON: ") + e.what()}});
   }

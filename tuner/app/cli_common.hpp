@@ -31,6 +31,10 @@ class InputError : public std::runtime_error {
   std::vector<InputIssue> issues_;
 };
 
+/// The InputError of `file` for a std::invalid_argument("<pointer>: <rule>") of a parser (the
+/// whole message as one issue when it does not start with a pointer).
+InputError pointer_error(const std::string& file, const std::invalid_argument& e);
+
 /// Reads and parses a JSON file; a missing file or malformed JSON becomes an InputError.
 nlohmann::json read_json_file(const std::string& path);
 
@@ -44,10 +48,26 @@ struct SimulateOptions {
   /// default: the gain file's provenance seed, else the scenario as written.
   std::optional<std::uint64_t> seed;
   bool json_output = false;
+  /// Use --gains tuned on another plant than the job's (else refused: "/plant: ...").
+  bool allow_other_plant = false;
 };
 /// `tuner simulate`: open loop for controller "none"/"constant" jobs, else one closed-loop
 /// rollout of the job's controller (gains from --gains or the job) on one scenario.
 int run_simulate(const SimulateOptions& options);
+struct VerifyOptions {
+  std::string run;          ///< run folder (or its result.json)
+  std::string gains_path;   ///< default: <run>/gains.json
+  bool float32 = false;     ///< constants rounded to float (GainPrecision::kFloat32)
+  int delay = 0;            ///< extra control periods of actuation delay on every channel
+  double jitter = 0.0;      ///< s, control-period jitter (SimulationSettings::period_jitter)
+  double tolerance = 0.05;  ///< relative change of a metric that is flagged
+  bool json_output = false;
+};
+/// `tuner verify`: re-simulates a run's gain file through the runtime library as the target
+/// runs it and compares every metric with the run's. Exit 0 within the tolerance, 4 when a
+/// metric changed beyond it (or a rollout stopped that did not), 2 for bad input.
+int run_verify(const VerifyOptions& options);
+
 /// A ROS 2 node name from a job name: characters outside [A-Za-z0-9_] become '_', and a
 /// leading digit gets a '_' prefix ("optimizer-comparison" -> "optimizer_comparison").
 std::string ros_node_name(const std::string& job_name);

@@ -44,6 +44,8 @@ int main(int argc, char** argv) {
                   "Scenario draws of the final scoring of the runs with this seed (default: the "
                   "gain file's seed, else the scenario as written)");
   sim->add_flag("--json", so.json_output, "Print the summary / metrics as JSON on stdout");
+  sim->add_flag("--allow-other-plant", so.allow_other_plant,
+                "Run --gains tuned on another nominal plant than the job's (refused otherwise)");
 
   tuner_cli::RunOptions run;
   CLI::App* run_cmd = app.add_subcommand(
@@ -109,6 +111,28 @@ int main(int argc, char** argv) {
   exp->add_flag("--float", export_header.float_constants,
                 "header: float constants (each value rounded to the nearest float)");
 
+  tuner_cli::VerifyOptions vo;
+  std::string verify_precision = "double";
+  CLI::App* ver = app.add_subcommand(
+      "verify",
+      "Re-simulate a run's gain file as the target runs it (float32, delay, jitter) and report "
+      "each metric's change");
+  ver->add_option("run", vo.run, "Run folder or result.json")->required();
+  ver->add_option("--gains", vo.gains_path, "Gain file to check (default: RUN/gains.json)");
+  ver->add_option("--precision", verify_precision,
+                  "double | float32: the constants as the target holds them")
+      ->check(CLI::IsMember({"double", "float32"}))
+      ->default_val("double");
+  ver->add_option("--delay", vo.delay, "Extra control periods of actuation delay, every channel")
+      ->check(CLI::NonNegativeNumber);
+  ver->add_option("--jitter", vo.jitter,
+                  "Control-period jitter, s: each sample late by up to this much (uniform)")
+      ->check(CLI::NonNegativeNumber);
+  ver->add_option("--tolerance", vo.tolerance,
+                  "Relative change of a metric that is flagged (default 0.05)")
+      ->check(CLI::PositiveNumber);
+  ver->add_flag("--json", vo.json_output, "Print every metric's change as JSON on stdout");
+
   std::vector<std::string> validate_files;
   CLI::App* val =
       app.add_subcommand("validate", "Check job files: one line per problem, exit 2 if any");
@@ -169,6 +193,10 @@ int main(int argc, char** argv) {
     if (exp->parsed())
       return tuner_cli::run_export(export_run, export_format, export_optimizer, export_seed,
                                    export_node, export_header);
+    if (ver->parsed()) {
+      vo.float32 = verify_precision == "float32";
+      return tuner_cli::run_verify(vo);
+    }
     if (val->parsed()) return jobs::validate_files(validate_files, std::cerr);
     if (schema->parsed()) {
       std::cout << jobs::schema_text();

@@ -27,6 +27,7 @@
 
 #include "campaign_runner.hpp"
 #include "cli_common.hpp"
+#include "common/hash.hpp"
 #include "jobs/validate.hpp"
 #include "results/export.hpp"
 #include "results/files.hpp"
@@ -65,17 +66,6 @@ std::string random_hex(int bytes) {
   return s;
 }
 
-std::string fnv1a_hex(const std::string& text) {
-  std::uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : text) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-  return buf;
-}
-
 // Constant-time comparison of the bearer token.
 bool same_secret(const std::string& a, const std::string& b) {
   unsigned char diff = a.size() == b.size() ? 0 : 1;
@@ -85,7 +75,10 @@ bool same_secret(const std::string& a, const std::string& b) {
 
 void send_json(httplib::Response& res, int status, const json& body) {
   res.status = status;
-  res.set_content(body.dump(2) + "\n", "application/json");
+  // A request may carry bytes that are not UTF-8 (an id "%ff" echoed in the error): they are
+  // replaced by U+FFFD, so every body is valid UTF-8 JSON.
+  res.set_content(body.dump(2, ' ', false, json::error_handler_t::replace) + "\n",
+                  "application/json");
 }
 
 void send_error(httplib::Response& res, int status, const std::string& message,
@@ -413,7 +406,8 @@ void add_routes(httplib::Server& svr, Service& svc) {
         const std::string canonical = given.dump();
         JobStore::Submitted s;
         try {
-          s = svc.store().submit(random_hex(16), pj.job.name, canonical, key, fnv1a_hex(canonical));
+          s = svc.store().submit(random_hex(16), pj.job.name, canonical, key,
+                                 common::fnv1a64_hex(canonical));
         } catch (const IdempotencyConflict& e) {
           return send_error(res, 409, e.what());
         }

@@ -35,14 +35,15 @@ int run_simulate_closed_loop(const SimulateOptions& o, const json& given) {
         throw std::invalid_argument("/controller_type: the gains are for \"" +
                                     file.controller_type + "\", the job's controller is \"" +
                                     pb.controller_type + "\"");
+      controllers::check_gain_file_plant(file, nominal,
+                                         o.allow_other_plant
+                                             ? controllers::PlantCheck::kAllowOther
+                                             : controllers::PlantCheck::kRequireSame);
       params = controllers::params_from_gain_file(file, *controller);
       const json& seed = file.provenance.contains("seed") ? file.provenance["seed"] : json();
       if (!draws_seed && seed.is_number_unsigned()) draws_seed = seed.get<std::uint64_t>();
     } catch (const std::invalid_argument& e) {
-      const std::string what = e.what();
-      const size_t colon = what.find(": ");
-      if (colon == std::string::npos) throw InputError(o.gains_path, {{"", what}});
-      throw InputError(o.gains_path, {{what.substr(0, colon), what.substr(colon + 2)}});
+      throw pointer_error(o.gains_path, e);
     }
   }
   const tuner::Scenario* sc = &pb.scenarios.front();

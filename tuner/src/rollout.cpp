@@ -148,6 +148,8 @@ bool SimulationSettings::IsValid(std::string* why) const {
   if (!pos(duration) || duration < control_period) {
     return fail(why, "duration", duration, "must be finite and >= control_period");
   }
+  if (!(period_jitter >= 0.0) || !(period_jitter < control_period))
+    return fail(why, "period_jitter", period_jitter, "must be in [0, control_period)");
   if (!pos(max_base_error)) return fail(why, "max_base_error", max_base_error, "must be > 0");
   if (!pos(max_joint_error)) return fail(why, "max_joint_error", max_joint_error, "must be > 0");
   if (!pos(max_velocity)) return fail(why, "max_velocity", max_velocity, "must be > 0");
@@ -327,6 +329,8 @@ struct RolloutRun::Impl {
   plant::VecQ q_prev;
   plant::VecQ q_rates;  // q_dot of the measurement (delay prediction)
   common::Rng rng;
+  common::Rng jitter_rng;  // SimulationSettings::period_jitter
+  double late = 0.0;       // s, how late the last sample was taken
   ScenarioForces forces;
   double arm_q[plant::kMaxArmLinks], arm_qd[plant::kMaxArmLinks], arm_qdd[plant::kMaxArmLinks];
   RolloutResult result;
@@ -410,6 +414,7 @@ RolloutRun::Impl::Impl(const plant::Model& model_, const controllers::Controller
       q_prev(plant::VecQ::Zero(nq)),
       q_rates(plant::VecQ::Zero(nq)),
       rng(scenario.noise_seed),
+      jitter_rng(scenario.noise_seed ^ 0x6a09e667f3bcc909ull),
       forces{plant::EnvironmentForces{&model, &data, &scenario.env}, &scenario.input_disturbance} {
   // Only the rows the metrics need unless the caller keeps the trace.
   if (!record_all) tr.record_rbf = false;
@@ -594,8 +599,14 @@ void RolloutRun::Impl::predict_measurement_delay() {
 void RolloutRun::Impl::plant_step() {
   // Plant over one control period (zero-order hold) from sample k - 1.
   begin_plant_step();
+  double h = dt;
+  if (settings.period_jitter > 0.0) {
+    const double next = jitter_rng.uniform(0.0, settings.period_jitter);
+    h = (T + next - late) / substeps;
+    late = next;
+  }
   for (int s = 0; s < substeps; ++s) {
-    plant::step(model, data, settings.integrator, dt, x, *drive, forces);
+    plant::step(model, data, settings.integrator, h, x, *drive, forces);
     after_substep();
   }
   end_plant_step();
@@ -624,7 +635,8 @@ void RolloutRun::Impl::end_plant_step() {
 
 bool RolloutRun::Impl::steps_like(const Impl& o) const {
   return substeps == o.substeps && dt == o.dt && settings.integrator == o.settings.integrator &&
-         nq == o.nq && nv == o.nv && n_arm == o.n_arm && mobile == o.mobile && &data != &o.data;
+         settings.period_jitter == 0.0 && o.settings.period_jitter == 0.0 && nq == o.nq &&
+         nv == o.nv && n_arm == o.n_arm && mobile == o.mobile && &data != &o.data;
 }
 
 void advance_pair(RolloutRun& a, int samples_a, RolloutRun& b, int samples_b) {

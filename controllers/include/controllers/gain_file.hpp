@@ -22,10 +22,12 @@
 
 namespace controllers {
 
-/// Version of the JSON gain file ("schema_version"). Version 2 files carry every structure
-/// setting; version 1 files (read as well) carry the settings as the job wrote them, which are
-/// completed with the defaults of version 1 (settings_of_version_1()).
-inline constexpr int kGainFileSchemaVersion = 2;
+/// Version of the JSON gain file ("schema_version"). Version 3 files carry every structure
+/// setting and the nominal plant the gains were tuned on (its description and hash). Version 2
+/// files (read as well) carry no plant, so a loader cannot check it; version 1 files carry the
+/// settings as the job wrote them, which are completed with the defaults of version 1
+/// (settings_of_version_1()).
+inline constexpr int kGainFileSchemaVersion = 3;
 
 /// The settings of a schema_version 1 gain file or record completed with the defaults that
 /// version was written with, where they differ from today's: no FOSMC integral action, an RBF
@@ -65,15 +67,23 @@ struct GainFile {
   /// Structure settings in the job format (docs/jobs.md "/controller/settings"); an empty
   /// object means every default. Files written before this field existed omit it.
   nlohmann::json settings = nlohmann::json::object();
+  /// The nominal plant the gains were tuned on, in the job format with every field explicit
+  /// (plant::description_to_json), or null (files of schema_version 1 and 2).
+  nlohmann::json plant;
+  /// plant::description_hash of `plant` (16 hex digits), empty when `plant` is null.
+  std::string plant_hash;
   /// {tool_version, job_hash, run_folder, optimizer, seed, tuning_cost, validation_cost,
   /// host, finished_utc, command}.
   nlohmann::json provenance = nlohmann::json::object();
 };
 
-/// Parses a JSON gain file: schema_version 1, required controller_type (string),
+/// Parses a JSON gain file: schema_version 1, 2 or 3, required controller_type (string),
 /// control_period (finite, > 0) and parameters ([{name, value}, ...], finite values, unique
 /// names); optional rbf (channels with matching sizes, finite centres, finite widths > 0,
 /// finite weights), fractional (object or null), settings (object), provenance (object).
+/// Version 3 also requires plant (a valid plant description, docs/plant.md) and plant_hash,
+/// which must equal plant::description_hash of that plant (a file edited by hand in one place
+/// but not the other is refused: "/plant_hash: ...").
 /// Does not check the file against a controller (RuntimeController does). Throws
 /// std::invalid_argument naming the field by its JSON pointer.
 GainFile parse_gain_file(const nlohmann::json& file);
@@ -82,6 +92,23 @@ GainFile parse_gain_file(const nlohmann::json& file);
 /// `channel`. Throws std::invalid_argument naming the field.
 GainRbfChannel parse_gain_rbf_channel(const nlohmann::json& j, const std::string& channel,
                                       const std::string& pointer);
+
+/// How a loader treats a nominal model that differs from the plant a gain file was tuned on.
+enum class PlantCheck {
+  kRequireSame,  ///< refuse (std::invalid_argument "/plant: ...", naming the first difference)
+  kAllowOther    ///< accept: the user deploys the gains on another plant on purpose
+};
+
+/// The plant a gain file of schema_version 3 was tuned on. Throws std::invalid_argument
+/// ("/plant: missing ...") for files without one (schema_version 1 and 2).
+plant::ModelDescription gain_file_plant(const GainFile& file);
+
+/// Checks `nominal` against the plant of `file`: nothing to check for files without one; with
+/// kRequireSame a different description throws std::invalid_argument("/plant: the gains were
+/// tuned on plant H1, the nominal model given is H2: first difference at /plant/<field> (<file
+/// value> in the file, <given value> given)").
+void check_gain_file_plant(const GainFile& file, const plant::Model& nominal,
+                           PlantCheck check = PlantCheck::kRequireSame);
 
 /// Names of the channels of a nominal model: wheel_r, wheel_l (mobile), joint_1 .. joint_n.
 std::vector<std::string> channel_names(const plant::Model& nominal);

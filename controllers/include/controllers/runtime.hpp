@@ -1,10 +1,15 @@
 // Runtime gain library: a gain file (gain_file.hpp, docs/results.md "Gain files") turned into a
 // ready-to-step controller for a robot's control loop (docs/controllers.md "Runtime library").
 //
-//   const plant::Model nominal(plant::default_description());   // the job's nominal plant
-//   auto rt = controllers::RuntimeController::from_file("gains.json", nominal);
-//   rt.reset(measurement);                                       // before the loop
+//   auto rt = controllers::RuntimeController::from_file("gains.json");  // on the file's plant
+//   rt.reset(measurement);                                               // before the loop
 //   every control period: const plant::VecV& tau = rt.step(measurement, reference);
+//
+// The nominal plant: a gain file (schema_version 3) carries the plant it was tuned on; loading
+// without a model builds that plant, loading with one checks that it is the same plant (its
+// description_hash) and refuses another ("/plant: ... first difference at /plant/...") unless
+// PlantCheck::kAllowOther is given. Files of schema_version 1 and 2 carry no plant: they need
+// the model and cannot be checked.
 //
 // Loading builds the controller named by controller_type with the file's structure settings
 // (job format), its fractional-operator block (at the control period) and control period;
@@ -64,15 +69,26 @@ struct Reference {
 
 class RuntimeController {
  public:
-  /// Builds the controller of `file` on `nominal` (the nominal plant the gains were tuned with).
-  /// Throws std::invalid_argument naming the field (see the file comment).
+  /// Builds the controller of `file` on `nominal` (the nominal plant the gains were tuned with;
+  /// checked against the file's plant as `plant_check` says). Throws std::invalid_argument
+  /// naming the field (see the file comment).
   RuntimeController(const GainFile& file, const plant::Model& nominal,
-                    GainPrecision precision = GainPrecision::kDouble);
+                    GainPrecision precision = GainPrecision::kDouble,
+                    PlantCheck plant_check = PlantCheck::kRequireSame);
+  /// Builds the controller of `file` on the plant the file carries (gain_file_plant()).
+  explicit RuntimeController(const GainFile& file,
+                             GainPrecision precision = GainPrecision::kDouble);
   /// parse_gain_file(file) then the constructor.
   static RuntimeController from_json(const nlohmann::json& file, const plant::Model& nominal,
+                                     GainPrecision precision = GainPrecision::kDouble,
+                                     PlantCheck plant_check = PlantCheck::kRequireSame);
+  static RuntimeController from_json(const nlohmann::json& file,
                                      GainPrecision precision = GainPrecision::kDouble);
   /// Reads and parses `path`; errors are prefixed with the path ("gains.json: /parameters: ...").
   static RuntimeController from_file(const std::filesystem::path& path, const plant::Model& nominal,
+                                     GainPrecision precision = GainPrecision::kDouble,
+                                     PlantCheck plant_check = PlantCheck::kRequireSame);
+  static RuntimeController from_file(const std::filesystem::path& path,
                                      GainPrecision precision = GainPrecision::kDouble);
 
   RuntimeController(RuntimeController&&) noexcept;
@@ -113,9 +129,11 @@ Params params_from_gain_file(const GainFile& file, const Controller& controller,
                              GainPrecision precision = GainPrecision::kDouble);
 
 /// The controller a gain file describes on `nominal` (type, settings, fractional block, control
-/// period). Throws std::invalid_argument naming the field (/controller_type, /settings/...,
+/// period), after check_gain_file_plant(file, nominal, plant_check). Throws
+/// std::invalid_argument naming the field (/plant, /controller_type, /settings/...,
 /// /fractional/...).
-std::unique_ptr<Controller> controller_from_gain_file(const GainFile& file,
-                                                      const plant::Model& nominal);
+std::unique_ptr<Controller> controller_from_gain_file(
+    const GainFile& file, const plant::Model& nominal,
+    PlantCheck plant_check = PlantCheck::kRequireSame);
 
 }  // namespace controllers

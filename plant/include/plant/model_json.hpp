@@ -36,4 +36,9 @@ ModelDescription description_from_json(const nlohmann::json& j, const std::strin
 /// The description as JSON (every field explicit): what a job "as resolved" shows.
 nlohmann::json description_to_json(const ModelDescription& d);
 
+/// Identity of a plant: common::fnv1a64_hex of description_to_json(d).dump() (16 hex digits).
+/// Two descriptions hash alike when every field of their JSON form is equal (the name is not
+/// part of it); a change of any mass, length, limit or friction coefficient changes the hash.
+std::string description_hash(const ModelDescription& d);
+
 }  // namespace plant

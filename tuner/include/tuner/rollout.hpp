@@ -89,6 +89,12 @@ struct SimulationSettings {
   /// noise): eta_f,k = eta_f,k-1 + b (eta_meas,k - eta_f,k-1), b = 1 - exp(-2 pi f T), eta_f,0 =
   /// eta_meas,0, T the control period. 0: off (the controller sees the noisy measurement).
   double velocity_filter_hz = 0.0;
+  /// s, control-period jitter (tuner verify; 0 in tuning): each sample after the first is taken
+  /// late by a delay drawn uniformly from [0, period_jitter] (seeded from the scenario's noise
+  /// seed, the same draws for every candidate), so the plant runs T + late_k - late_k-1 between
+  /// two samples while the controller believes T. The disturbance time base and the actuator
+  /// chain stay on the nominal clock. In [0, control_period).
+  double period_jitter = 0.0;
   // Early-stop bounds.
   double max_base_error = 2.0;       ///< m, |p - p_ref| of the base
   double max_joint_error = 1.5;      ///< rad, |q_ref - q| of any arm joint
