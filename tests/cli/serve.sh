@@ -43,7 +43,8 @@ diff <(body_of "$g" | json_get 'json.dumps(j["parameters"], sort_keys=True)') \
   <("$TUNER" export "$tmp/data/jobs/$id" --format json | json_get 'json.dumps(j["parameters"], sort_keys=True)')
 api GET "/jobs/$id/gains?format=ros2" | grep -c "ros__parameters:" >/dev/null
 api GET "/jobs/$id/gains?format=header" | grep -c "static const double" >/dev/null
-api GET "/jobs/$id/gains?format=csv" | head -n 1 | grep -qx "name,value,unit"
+csv=$(api GET "/jobs/$id/gains?format=csv")
+test "$(printf '%s\n' "$csv" | head -n 1)" = "name,value,unit"
 test "$(status_of "$(api GET "/jobs/$id/gains?format=pdf")")" = 400
 api GET "/jobs/$id/report" | grep -c "<svg" >/dev/null
 ok "gains (json = tuner export, ros2, header, csv), report"

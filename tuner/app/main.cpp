@@ -162,8 +162,17 @@ int main(int argc, char** argv) {
   serve_cmd->add_option("--max-body", serve.max_body_bytes, "Largest request body, bytes")
       ->check(CLI::PositiveNumber);
   serve_cmd
-      ->add_option("--timeout", serve.request_timeout_s, "Read / write timeout of a request, s")
+      ->add_option("--timeout", serve.request_timeout_s,
+                   "Deadline of a request's body and handler, and of each write, s")
       ->check(CLI::PositiveNumber);
+  serve_cmd
+      ->add_option("--header-timeout", serve.header_timeout_s,
+                   "Deadline of a request's line and headers, s (slow clients are cut off)")
+      ->check(CLI::PositiveNumber);
+  serve_cmd
+      ->add_option("--max-connections", serve.max_connections,
+                   "Connections served at once; more are answered 503")
+      ->check(CLI::Range(1, 4096));
   serve_cmd->add_option("--lease", serve.lease_s, "Worker lease, s (renewed every second)")
       ->check(CLI::Range(2.0, 86400.0));
 

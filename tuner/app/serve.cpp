@@ -31,6 +31,7 @@
 #include "jobs/validate.hpp"
 #include "results/export.hpp"
 #include "results/files.hpp"
+#include "serve_http.hpp"
 #include "serve_store.hpp"
 
 // Last: httplib.h pulls in <resolv.h>, whose `_res` macro breaks Eigen headers included after it.
@@ -569,25 +570,33 @@ int run_serve(const ServeOptions& o) {
               << " job(s) were RUNNING when the last server stopped; they resume from their "
                  "checkpoints\n";
 
-  httplib::Server svr;
-  const int http_threads = std::max(1, o.http_threads);
-  svr.new_task_queue = [http_threads] { return new httplib::ThreadPool(http_threads); };
+  HttpLimits limits;
+  limits.max_connections = o.max_connections;
+  limits.header_timeout_s = o.header_timeout_s;
+  limits.request_timeout_s = o.request_timeout_s;
+  limits.max_request_bytes = o.max_body_bytes + (64u << 10);  // the body and its headers
+  GuardedServer svr(limits);
   svr.set_payload_max_length(o.max_body_bytes);
-  const auto timeout = std::chrono::duration<double>(o.request_timeout_s);
-  svr.set_read_timeout(std::chrono::duration_cast<std::chrono::microseconds>(timeout));
-  svr.set_write_timeout(std::chrono::duration_cast<std::chrono::microseconds>(timeout));
   svr.set_keep_alive_timeout(5);
   svr.set_keep_alive_max_count(1000);
   // Without it, Nagle's algorithm holds each small response of a kept-alive connection until
   // the client's delayed ACK (about 40 ms per request).
   svr.set_tcp_nodelay(true);
   const std::string bearer = o.token.empty() ? "" : "Bearer " + o.token;
+  // After the headers, before the body is read: the token, then the framing of the body.
   svr.set_pre_routing_handler([bearer](const httplib::Request& req, httplib::Response& res) {
-    if (bearer.empty() || same_secret(req.get_header_value("Authorization"), bearer))
-      return httplib::Server::HandlerResponse::Unhandled;
-    res.set_header("WWW-Authenticate", "Bearer");
-    send_error(res, 401, "missing or wrong bearer token (header Authorization: Bearer TOKEN)");
-    return httplib::Server::HandlerResponse::Handled;
+    if (!bearer.empty() && !same_secret(req.get_header_value("Authorization"), bearer)) {
+      res.set_header("WWW-Authenticate", "Bearer");
+      send_error(res, 401, "missing or wrong bearer token (header Authorization: Bearer TOKEN)");
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    if (req.has_header("Transfer-Encoding")) {
+      // A chunked body has no length to check before reading it: the client sends one.
+      send_error(res, 411, "send the body with a Content-Length (chunked bodies are not read)");
+      res.set_header("Connection", "close");
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    return httplib::Server::HandlerResponse::Unhandled;
   });
   svr.set_error_handler([&o](const httplib::Request&, httplib::Response& res) {
     if (!res.body.empty()) return;

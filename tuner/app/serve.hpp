@@ -18,10 +18,11 @@ struct ServeOptions {
   int job_threads = 0;  ///< evaluator threads per job; 0 = the job's `threads`
   std::string token;    ///< bearer token; required for a non-loopback host
   std::size_t max_body_bytes = 1 << 20;
-  double request_timeout_s = 10.0;  ///< read and write timeout of a request
+  double request_timeout_s = 10.0;  ///< body + handler of a request, and each write
+  double header_timeout_s = 10.0;   ///< request line + headers of a request
+  int max_connections = 256;        ///< connections served at once; more are answered 503
   double lease_s = 30.0;            ///< worker lease; renewed every heartbeat_s
   double heartbeat_s = 1.0;
-  int http_threads = 32;
 };
 
 /// True for a numeric address in 127.0.0.0/8, ::1, and the name "localhost" (other names are
