@@ -524,6 +524,10 @@ JobSpec parse(const json& job, const std::string& file) {
 
   spec.threads = integer(job, "threads", 0);
 
+  const json& limits = sub(job, "limits");
+  if (has(limits, "memory_mib")) spec.limits.memory_mib = limits["memory_mib"].get<std::int64_t>();
+  spec.limits.plant_steps = num(limits, "plant_steps", spec.limits.plant_steps);
+
   const json& out = sub(job, "outputs");
   spec.outputs.dir = str(out, "dir", spec.outputs.dir);
   if (has(out, "gain_formats")) {
@@ -623,6 +627,7 @@ json resolved_json(const JobSpec& spec) {
       {"loss_scale", spec.rbf_fit.loss_scale}, {"fit_centres", spec.rbf_fit.fit_centres},
       {"fit_widths", spec.rbf_fit.fit_widths}, {"l2", spec.rbf_fit.l2}};
   j["threads"] = spec.threads;
+  j["limits"] = {{"memory_mib", spec.limits.memory_mib}, {"plant_steps", spec.limits.plant_steps}};
   j["outputs"] = {{"dir", spec.outputs.dir},
                   {"gain_formats", spec.outputs.gain_formats},
                   {"report", spec.outputs.report},
@@ -631,7 +636,10 @@ json resolved_json(const JobSpec& spec) {
 }
 
 std::string job_hash(const JobSpec& spec) {
-  return common::fnv1a64_hex(resolved_json(spec).dump());
+  // The caps decide whether a job runs, not its numbers.
+  json j = resolved_json(spec);
+  j.erase("limits");
+  return common::fnv1a64_hex(j.dump());
 }
 
 }  // namespace jobs

@@ -10,6 +10,8 @@
 #include <memory>
 #include <set>
 #include <sstream>
+#include <unordered_map>
+#include <unordered_set>
 #include <valijson/adapters/nlohmann_json_adapter.hpp>
 #include <valijson/schema.hpp>
 #include <valijson/schema_parser.hpp>
@@ -113,29 +115,54 @@ std::optional<std::string> string_of(const json* v) {
 class Issues {
  public:
   void add(const std::string& pointer, const std::string& message) {
-    if (seen_.insert(pointer + '\n' + message).second) list_.push_back({pointer, message});
-  }
-  bool clean(const std::string& prefix) const {
-    for (const auto& i : list_) {
-      if (i.pointer == prefix || i.pointer.rfind(prefix + "/", 0) == 0) return false;
+    if (!seen_.insert(pointer + '\n' + message).second) return;
+    list_.push_back({pointer, message});
+    // The pointer and each of its ancestors now hold an issue (for clean()).
+    for (std::string p = pointer;; p.erase(p.rfind('/'))) {
+      if (!flagged_.insert(p).second || p.empty() || p.rfind('/') == std::string::npos) break;
     }
-    return true;
+    flagged_.insert("");
   }
-  std::vector<JobIssue> take() { return std::move(list_); }
+  /// No issue at `prefix` or below it. O(log n).
+  bool clean(const std::string& prefix) const { return flagged_.count(prefix) == 0; }
+  /// The issues, at most kMaxIssues of them (then one more line says how many were left out).
+  std::vector<JobIssue> take() {
+    if (list_.size() > kMaxIssues) {
+      const size_t more = list_.size() - kMaxIssues;
+      list_.resize(kMaxIssues);
+      list_.push_back({"", "... and " + std::to_string(more) + " more issues (fix these first)"});
+    }
+    return std::move(list_);
+  }
 
  private:
+  static constexpr size_t kMaxIssues = 200;
   std::vector<JobIssue> list_;
   std::set<std::string> seen_;
+  std::set<std::string> flagged_;
 };
 
 // ---------------------------------------------------------------------------------------------
 // Schema: compiled once; lookup of the schema node that governs an instance location.
 
+// The schema without its "uniqueItems" keywords: valijson compares every pair of items
+// (150,000 seeds took 3 minutes); unique_items_issues() checks the same arrays in linear time.
+json schema_for_validation(json node) {
+  if (node.is_object()) {
+    node.erase("uniqueItems");
+    for (auto& [key, value] : node.items()) value = schema_for_validation(value);
+  } else if (node.is_array()) {
+    for (auto& value : node) value = schema_for_validation(value);
+  }
+  return node;
+}
+
 const valijson::Schema& compiled_schema() {
+  static const json without_unique_items = schema_for_validation(schema_json());
   static const std::unique_ptr<valijson::Schema> schema = [] {
     auto s = std::make_unique<valijson::Schema>();
     valijson::SchemaParser parser(valijson::SchemaParser::kDraft7);
-    valijson::adapters::NlohmannJsonAdapter adapter(schema_json());
+    valijson::adapters::NlohmannJsonAdapter adapter(without_unique_items);
     parser.populateSchema(adapter, *s);
     return s;
   }();
@@ -386,7 +413,28 @@ bool is_wrapper_error(const std::string& d) {
          d.rfind("Failed to validate item #", 0) == 0 || d.rfind("Cannot validate item #", 0) == 0;
 }
 
+// The arrays whose schema says "uniqueItems" (seeds, outputs.gain_formats, controller.tune):
+// the first repeat of an item is an issue at its index, in linear time.
+void unique_items_issues(const json& job, Issues* out) {
+  for (const char* path : {"/seeds", "/outputs/gain_formats", "/controller/tune"}) {
+    const json::json_pointer ptr(path);
+    if (!job.contains(ptr) || !job[ptr].is_array()) continue;
+    const json& a = job[ptr];
+    std::unordered_map<std::string, size_t> first;
+    for (size_t j = 0; j < a.size(); ++j) {
+      const auto [it, fresh] = first.emplace(a[j].dump(), j);
+      if (fresh) continue;
+      const std::string at = std::string(path) + "/" + std::to_string(j);
+      if (out->clean(at))
+        out->add(at, "duplicate of item " + std::to_string(it->second) + " (" + describe(a[j]) +
+                         "); items must be unique");
+      break;
+    }
+  }
+}
+
 void schema_issues(const json& job, Issues* out) {
+  unique_items_issues(job, out);
   valijson::Validator validator(valijson::Validator::kStrongTypes);
   valijson::ValidationResults results;
   valijson::adapters::NlohmannJsonAdapter target(job);
@@ -928,58 +976,73 @@ std::vector<JobIssue> validate(const json& job, const std::string& /*file*/) {
   return out.take();
 }
 
-json parse_json_text(const std::string& text, const std::string& file) {
+namespace {
+
+// Duplicate keys of a JSON text, by SAX events (nlohmann's callback parser revisits a parent's
+// elements at the end of every object: 250,000 links took 14 s; these events are linear).
+class DuplicateKeys {
+ public:
+  std::vector<JobIssue> issues;
+
+  bool null() { return value(); }
+  bool boolean(bool) { return value(); }
+  bool number_integer(json::number_integer_t) { return value(); }
+  bool number_unsigned(json::number_unsigned_t) { return value(); }
+  bool number_float(json::number_float_t, const json::string_t&) { return value(); }
+  bool string(json::string_t&) { return value(); }
+  bool binary(json::binary_t&) { return value(); }
+  bool start_object(std::size_t) { return open(true); }
+  bool start_array(std::size_t) { return open(false); }
+  bool end_object() { return close(); }
+  bool end_array() { return close(); }
+  bool key(json::string_t& k) {
+    if (frames_.empty() || !frames_.back().object) return true;
+    frames_.back().token = k;
+    if (!frames_.back().keys.insert(k).second && issues.size() < 100) {
+      std::string p;
+      for (size_t i = 0; i + 1 < frames_.size(); ++i) p += "/" + token_of(frames_[i]);
+      issues.push_back({p + "/" + escape_token(k), "duplicate key " + json_quoted(k) +
+                                                       " in this object (JSON keeps only the "
+                                                       "last one)"});
+    }
+    return true;
+  }
+  bool parse_error(std::size_t, const std::string&, const nlohmann::detail::exception&) {
+    return false;  // json::parse, run first, reports it
+  }
+
+ private:
   struct Frame {
     bool object = false;
-    std::set<std::string> keys;
+    std::unordered_set<std::string> keys;
     std::string token;
     long index = -1;
   };
-  std::vector<Frame> frames;
-  std::vector<JobIssue> issues;
-  auto token_of = [](const Frame& f) {
+  std::vector<Frame> frames_;
+  static std::string token_of(const Frame& f) {
     return f.object ? escape_token(f.token) : std::to_string(f.index);
-  };
-  auto pointer = [&](const std::string& key) {
-    std::string p;
-    for (size_t i = 0; i + 1 < frames.size(); ++i) p += "/" + token_of(frames[i]);
-    return p + "/" + escape_token(key);
-  };
-  auto advance_array = [&] {
-    if (!frames.empty() && !frames.back().object) {
-      ++frames.back().index;
-    }
-  };
-  json::parser_callback_t cb = [&](int /*depth*/, json::parse_event_t event, json& parsed) {
-    switch (event) {
-      case json::parse_event_t::object_start:
-      case json::parse_event_t::array_start:
-        advance_array();
-        frames.push_back(Frame{event == json::parse_event_t::object_start, {}, {}, -1});
-        break;
-      case json::parse_event_t::object_end:
-      case json::parse_event_t::array_end:
-        if (!frames.empty()) frames.pop_back();
-        break;
-      case json::parse_event_t::key:
-        if (!frames.empty() && frames.back().object && parsed.is_string()) {
-          const std::string k = parsed.get<std::string>();
-          frames.back().token = k;
-          if (!frames.back().keys.insert(k).second && issues.size() < 100) {
-            issues.push_back({pointer(k), "duplicate key " + json_quoted(k) +
-                                              " in this object (JSON keeps only the last one)"});
-          }
-        }
-        break;
-      case json::parse_event_t::value:
-        advance_array();
-        break;
-    }
+  }
+  bool value() {
+    if (!frames_.empty() && !frames_.back().object) ++frames_.back().index;
     return true;
-  };
+  }
+  bool open(bool object) {
+    value();
+    frames_.push_back(Frame{object, {}, {}, -1});
+    return true;
+  }
+  bool close() {
+    if (!frames_.empty()) frames_.pop_back();
+    return true;
+  }
+};
+
+}  // namespace
+
+json parse_json_text(const std::string& text, const std::string& file) {
   json j;
   try {
-    j = json::parse(text, cb, /*allow_exceptions=*/true, /*ignore_comments=*/false);
+    j = json::parse(text, nullptr, /*allow_exceptions=*/true, /*ignore_comments=*/false);
   } catch (const json::exception& e) {
     std::string msg = e.what();
     const size_t close = msg.find("] ");
@@ -988,7 +1051,9 @@ json parse_json_text(const std::string& text, const std::string& file) {
     }
     throw JobError(file, {{"", "malformed JSON: " + msg}});
   }
-  if (!issues.empty()) throw JobError(file, std::move(issues));
+  DuplicateKeys scan;
+  json::sax_parse(text, &scan);
+  if (!scan.issues.empty()) throw JobError(file, std::move(scan.issues));
   return j;
 }
 

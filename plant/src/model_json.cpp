@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <set>
 
 #include "common/hash.hpp"
@@ -11,9 +12,20 @@ namespace {
 
 using nlohmann::json;
 
+// At most this many problems are listed (then one more line counts the rest): a description
+// with 250,000 broken links is reported in a fraction of a second.
+constexpr size_t kMaxIssues = 200;
+
 struct Reader {
   std::vector<ModelIssue>* issues;
-  void add(const std::string& p, const std::string& m) { issues->push_back({p, m}); }
+  size_t first = issues->size();
+  size_t dropped = 0;
+  void add(const std::string& p, const std::string& m) {
+    if (issues->size() - first < kMaxIssues)
+      issues->push_back({p, m});
+    else
+      ++dropped;
+  }
 
   bool object(const json& j, const std::string& p, std::initializer_list<const char*> allowed) {
     if (!j.is_object()) {
@@ -73,7 +85,7 @@ struct Reader {
 ModelDescription description_from_json(const json& j, const std::string& pointer,
                                        std::vector<ModelIssue>* issues) {
   Reader r{issues};
-  const size_t first_issue = issues->size();
+  const size_t first_issue = r.first;
   ModelDescription d = default_description();
   if (!r.object(j, pointer, {"preset", "fixed_base", "gravity", "base", "arm", "payload"}))
     return d;
@@ -224,15 +236,29 @@ ModelDescription description_from_json(const json& j, const std::string& pointer
   }
   // Semantic checks too, so that every problem is reported at once; a field that already has
   // a structural problem is not reported twice.
-  const std::vector<ModelIssue> structural(issues->begin() + static_cast<long>(first_issue),
-                                           issues->end());
+  // (Sets of pointers and of their ancestors: linear in the number of issues.)
+  auto ancestors = [](std::string p, const std::function<void(const std::string&)>& f) {
+    for (;;) {
+      f(p);
+      const size_t slash = p.rfind('/');
+      if (slash == std::string::npos || p.empty()) break;
+      p.erase(slash);
+    }
+  };
+  std::set<std::string> structural, structural_or_above;
+  for (auto it = issues->begin() + static_cast<long>(first_issue); it != issues->end(); ++it) {
+    structural.insert(it->path);
+    ancestors(it->path, [&](const std::string& a) { structural_or_above.insert(a); });
+  }
   for (ModelIssue& i : validate(d)) {
     const std::string path = pointer + i.path;
-    const bool seen = std::any_of(structural.begin(), structural.end(), [&](const ModelIssue& s) {
-      return path.rfind(s.path, 0) == 0 || s.path.rfind(path, 0) == 0;
-    });
-    if (!seen) issues->push_back({path, i.message});
+    bool seen = structural_or_above.count(path) > 0;  // a structural issue at or below it
+    ancestors(path, [&](const std::string& a) { seen = seen || structural.count(a) > 0; });
+    if (!seen) r.add(path, i.message);
   }
+  if (r.dropped > 0)
+    issues->push_back(
+        {pointer, "... and " + std::to_string(r.dropped) + " more problems (fix these first)"});
   return d;
 }
 

@@ -58,7 +58,7 @@ submit() {  # submit K: POST job K with key crash-K; records its id once accepte
 
 kills=0
 for round in $(seq 1 $KILLS); do
-  start_server "$tmp/server$round.log" --db "$tmp/jobs.db" --data "$tmp/data" --workers 2 --job-threads 1
+  start_server "$tmp/server$round.log" --db "$tmp/jobs.db" --data "$tmp/data" --workers 2 --job-threads 1 --max-attempts 1000
   # Submit the next job(s) not yet accepted (one new job per round, then resubmissions of all).
   for k in $(seq 0 $((NJOBS - 1))); do
     if [ -z "${ID[$k]:-}" ]; then
@@ -76,7 +76,7 @@ for round in $(seq 1 $KILLS); do
 done
 
 # Final life: submit what is left (the same keys), wait for every job.
-start_server "$tmp/final.log" --db "$tmp/jobs.db" --data "$tmp/data" --workers 2 --job-threads 1
+start_server "$tmp/final.log" --db "$tmp/jobs.db" --data "$tmp/data" --workers 2 --job-threads 1 --max-attempts 1000
 for k in $(seq 0 $((NJOBS - 1))); do submit "$k"; done
 for k in $(seq 0 $((NJOBS - 1))); do
   test -n "${ID[$k]:-}" || { echo "job $k never accepted"; exit 1; }

@@ -1,16 +1,59 @@
 #include "campaign_runner.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 
 #include "cli_common.hpp"
+#include "common/read_file.hpp"
 #include "job_problem.hpp"
+#include "jobs/validate.hpp"
 #include "outputs.hpp"
+#include "resources.hpp"
 #include "results/files.hpp"
+#include "tuner/rollout.hpp"
 
 namespace tuner_cli {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+
+namespace {
+
+// The checks only the engine can make, so that a job `tuner validate` accepts runs: the
+// resources within the job's caps (first: the other checks build objects of the job's sizes),
+// the arm reference reachable, each optimizer's options consistent with the budget.
+void preflight(const PreparedJob& p, const std::string& file) {
+  std::vector<jobs::JobIssue> issues =
+      resource_issues(estimate_resources(p.job, p.problem, p.job.threads), p.job.limits);
+  if (!issues.empty()) throw jobs::JobError(file, std::move(issues));
+  const plant::Model nominal(p.problem.plant);
+  try {
+    tuner::prepare_reference(nominal, p.problem.reference, p.problem.simulation);
+  } catch (const std::exception& e) {
+    issues.push_back({"/reference/arm", e.what()});
+  }
+  const auto controller = controllers::make_controller(p.problem.controller_type, nominal,
+                                                       p.problem.controller_settings);
+  const Eigen::Index dim = static_cast<Eigen::Index>(
+      p.problem.tuned.empty() ? controller->parameters().size() : p.problem.tuned.size());
+  const tuner::Bounds unit{Eigen::VectorXd::Zero(dim), Eigen::VectorXd::Ones(dim),
+                           std::vector<bool>(static_cast<size_t>(dim), false)};
+  for (size_t i = 0; i < p.job.optimizers.size(); ++i) {
+    tuner::OptimizerSpec spec;
+    spec.type = p.job.optimizers[i].type;
+    spec.label = p.job.optimizers[i].name;
+    spec.options = p.job.optimizers[i].options;
+    try {
+      tuner::make_optimizer(spec, unit, p.job.budget.evaluations, 1, 0,
+                            Eigen::VectorXd::Constant(dim, 0.5));
+    } catch (const std::invalid_argument& e) {
+      issues.push_back({"/optimizers/" + std::to_string(i), e.what()});
+    }
+  }
+  if (!issues.empty()) throw jobs::JobError(file, std::move(issues));
+}
+
+}  // namespace
 
 PreparedJob prepare_job(const json& given, const std::string& file, const JobOverrides& o) {
   PreparedJob p;
@@ -20,7 +63,12 @@ PreparedJob prepare_job(const json& given, const std::string& file, const JobOve
   if (o.threads) p.job.threads = *o.threads;
   if (o.budget) p.job.budget.evaluations = *o.budget;
   if (!o.out_dir.empty()) p.job.outputs.dir = o.out_dir;
+  if (o.max_memory_mib)
+    p.job.limits.memory_mib = std::min(p.job.limits.memory_mib, *o.max_memory_mib);
+  if (o.max_plant_steps)
+    p.job.limits.plant_steps = std::min(p.job.limits.plant_steps, *o.max_plant_steps);
   p.problem = problem_from_job(p.job, file);
+  preflight(p, file);
   p.resolved = jobs::resolved_json(p.job);
   // The hash identifies what determines the numbers: thread count and output folder do not.
   jobs::JobSpec hashed = p.job;
@@ -28,6 +76,34 @@ PreparedJob prepare_job(const json& given, const std::string& file, const JobOve
   hashed.outputs.dir = jobs::OutputsSpec{}.dir;
   p.hash = jobs::job_hash(hashed);
   return p;
+}
+
+PreparedJob load_job_file(const std::string& path, const JobOverrides& overrides) {
+  std::string why;
+  const std::optional<std::string> text = common::read_bounded_file(path, &why);
+  if (!text) throw jobs::JobError(path, {{"", why}});
+  return prepare_job(jobs::parse_json_text(*text, path), path, overrides);
+}
+
+int validate_job_files(const std::vector<std::string>& files, std::ostream& err) {
+  int status = 0;
+  for (const auto& f : files) {
+    std::vector<jobs::JobIssue> issues;
+    try {
+      load_job_file(f);
+    } catch (const jobs::JobError& e) {
+      issues = e.issues();
+    } catch (const InputError& e) {
+      for (const auto& i : e.issues()) issues.push_back({i.pointer, i.message});
+    } catch (const std::exception& e) {
+      issues.push_back({"", e.what()});
+    }
+    for (const auto& i : issues)
+      err << f << ": " << (i.pointer.empty() ? "(document)" : i.pointer) << ": " << i.message
+          << '\n';
+    if (!issues.empty()) status = 2;
+  }
+  return status;
 }
 
 void write_job_files(const PreparedJob& p, const fs::path& folder) {

@@ -17,7 +17,9 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <ostream>
 #include <string>
+#include <vector>
 
 #include "jobs/job_spec.hpp"
 #include "tuner/campaign.hpp"
@@ -31,6 +33,9 @@ struct JobOverrides {
   std::optional<std::uint64_t> seed;
   std::optional<std::int64_t> budget;
   std::string out_dir;  ///< empty = the job's outputs.dir
+  /// Caps above the job's own /limits (a server's): the job's limits are lowered to them.
+  std::optional<std::int64_t> max_memory_mib;
+  std::optional<double> max_plant_steps;
 };
 
 /// A validated job with everything derived from it.
@@ -45,6 +50,19 @@ struct PreparedJob {
 /// Parses, validates and maps a job. Throws jobs::JobError (every issue, `file` in messages).
 PreparedJob prepare_job(const nlohmann::json& given, const std::string& file,
                         const JobOverrides& overrides = {});
+
+/// The one way a job file enters the tuner (validate, run, the paper experiments' jobs; the
+/// service does the same with a request body): read with the input size limit, parsed strictly
+/// (jobs::parse_json_text: malformed JSON, duplicate keys and numbers out of range are issues
+/// with their pointer), then prepare_job(), which also makes the checks only the engine can
+/// make (resources within /limits, the arm reference reachable, optimizer options against the
+/// budget). Throws jobs::JobError with every issue.
+PreparedJob load_job_file(const std::string& path, const JobOverrides& overrides = {});
+
+/// `tuner validate FILE...`: load_job_file() of each file, every issue printed as
+/// "FILE: POINTER: MESSAGE" ("(document)" for the whole file); 0 when every file is valid, 2
+/// otherwise.
+int validate_job_files(const std::vector<std::string>& files, std::ostream& err);
 
 /// Writes job.json and job.resolved.json into an existing folder (atomically).
 void write_job_files(const PreparedJob& job, const std::filesystem::path& folder);

@@ -4,8 +4,10 @@
 #include <cmath>
 #include <cstdlib>
 #include <iostream>
+#include <new>
 #include <optional>
 
+#include "campaign_runner.hpp"
 #include "cli_common.hpp"
 #include "experiment.hpp"
 #include "jobs/validate.hpp"
@@ -16,7 +18,8 @@ namespace {
 template <typename Issues>
 int print_issues(const std::string& file, const Issues& issues) {
   for (const auto& i : issues)
-    std::cerr << file << ": " << (i.pointer.empty() ? "/" : i.pointer) << ": " << i.message << "\n";
+    std::cerr << file << ": " << (i.pointer.empty() ? "(document)" : i.pointer) << ": " << i.message
+              << "\n";
   return 2;
 }
 }  // namespace
@@ -173,6 +176,18 @@ int main(int argc, char** argv) {
       ->add_option("--max-connections", serve.max_connections,
                    "Connections served at once; more are answered 503")
       ->check(CLI::Range(1, 4096));
+  serve_cmd
+      ->add_option("--max-attempts", serve.max_attempts,
+                   "Starts of one job (each ended by a stop or a crash) before it is FAILED")
+      ->check(CLI::Range(1, 1000000));
+  serve_cmd
+      ->add_option("--max-job-memory", serve.max_job_memory_mib,
+                   "Largest /limits/memory_mib a job may ask for, MiB")
+      ->check(CLI::Range(64, 1048576));
+  serve_cmd
+      ->add_option("--max-job-steps", serve.max_job_plant_steps,
+                   "Largest /limits/plant_steps a job may ask for")
+      ->check(CLI::PositiveNumber);
   serve_cmd->add_option("--lease", serve.lease_s, "Worker lease, s (renewed every second)")
       ->check(CLI::Range(2.0, 86400.0));
 
@@ -206,7 +221,7 @@ int main(int argc, char** argv) {
       vo.float32 = verify_precision == "float32";
       return tuner_cli::run_verify(vo);
     }
-    if (val->parsed()) return jobs::validate_files(validate_files, std::cerr);
+    if (val->parsed()) return tuner_cli::validate_job_files(validate_files, std::cerr);
     if (schema->parsed()) {
       std::cout << jobs::schema_text();
       return 0;
@@ -215,6 +230,10 @@ int main(int argc, char** argv) {
     return print_issues(e.file(), e.issues());
   } catch (const tuner_cli::InputError& e) {
     return print_issues(e.file(), e.issues());
+  } catch (const std::bad_alloc&) {
+    std::cerr << "tuner: error: out of memory (the job's /limits/memory_mib caps what `tuner "
+                 "validate` accepts; this machine had less free)\n";
+    return 1;
   } catch (const std::exception& e) {
     std::cerr << "tuner: error: " << e.what() << "\n";
     return 1;

@@ -20,6 +20,7 @@
 #include "cli_common.hpp"
 #include "distributed.hpp"
 #include "outputs.hpp"
+#include "resources.hpp"
 
 namespace tuner_cli {
 namespace {
@@ -96,8 +97,13 @@ int run_job(const RunOptions& opt) {
   std::unique_ptr<tuner::Evaluator> evaluator_owner;
   std::exception_ptr failure;
   try {
-    const json given = read_json_file(opt.job_path);
-    pj = prepare_job(given, opt.job_path, {opt.threads, opt.seed, opt.budget, opt.out_dir});
+    JobOverrides overrides;
+    overrides.threads = opt.threads;
+    overrides.seed = opt.seed;
+    overrides.budget = opt.budget;
+    overrides.out_dir = opt.out_dir;
+    pj = load_job_file(opt.job_path, overrides);
+    const json& given = pj.given;
     // Run folder: new, or the one being resumed.
     if (root && !opt.resume_dir.empty()) {
       folder = opt.resume_dir;
@@ -173,10 +179,21 @@ int run_job(const RunOptions& opt) {
               << job.budget.evaluations << " evaluations each, " << evaluator.threads_used()
               << " thread(s)";
     if (dist) std::cerr << " x " << dist->ranks() << " MPI ranks";
-    std::cerr << "\n";
+    const ResourceEstimate est = estimate_resources(job, pj.problem, job.threads);
+    std::cerr << "; at most " << human_bytes(est.peak_bytes) << " of memory (limit "
+              << job.limits.memory_mib << " MiB)\n";
   };
+  // The memory cap at run time: checked after every batch; above it the run stops as after
+  // Ctrl-C (the checkpoint of the last batch stays) and says why.
+  const double memory_cap = static_cast<double>(job.limits.memory_mib) * 1024.0 * 1024.0;
+  double memory_seen = 0.0;
   control.on_progress = [&](const tuner::Progress& p, int run, int runs) {
     progress.update(p, run, runs);
+    const double rss = resident_bytes();
+    if (rss > memory_cap && memory_seen == 0.0) {
+      memory_seen = rss;
+      g_stop = true;
+    }
   };
   control.on_run_end = [&] { progress.finish_line(); };
   CampaignOutcome outcome;
@@ -187,12 +204,26 @@ int run_job(const RunOptions& opt) {
     throw;
   }
   std::signal(SIGINT, previous);
+  if (outcome.interrupted && memory_seen > 0.0) {
+    std::cerr << "tuner: error: the run used " << human_bytes(memory_seen)
+              << " of memory, above /limits/memory_mib = " << job.limits.memory_mib
+              << " MiB (the estimate was "
+              << human_bytes(estimate_resources(job, pj.problem, job.threads).peak_bytes)
+              << "); it stopped after its last batch, and the run folder keeps that checkpoint. "
+                 "Raise the limit in the job and resume with:\n  "
+              << resume_hint << "\n";
+    return 1;
+  }
   if (outcome.interrupted) {
     std::cerr << "tuner: interrupted; the run folder keeps a checkpoint. Resume with:\n  "
               << resume_hint << "\n";
     return 130;
   }
   const json& completed = outcome.completed;
+  outcome.summary["memory"] = {
+      {"estimated_peak_bytes", estimate_resources(job, pj.problem, job.threads).peak_bytes},
+      {"peak_resident_bytes", peak_resident_bytes()},
+      {"limit_bytes", memory_cap}};
   if (opt.json_output) {
     std::cout << outcome.summary.dump(2) << "\n";
   } else {

@@ -88,6 +88,14 @@ void send_error(httplib::Response& res, int status, const std::string& message,
   send_json(res, status, extra);
 }
 
+// The server's caps on what a job may use (--max-job-memory, --max-job-steps).
+JobOverrides server_caps(const ServeOptions& o) {
+  JobOverrides over;
+  over.max_memory_mib = o.max_job_memory_mib;
+  over.max_plant_steps = o.max_job_plant_steps;
+  return over;
+}
+
 json issues_json(const std::vector<jobs::JobIssue>& issues) {
   json a = json::array();
   for (const auto& i : issues)
@@ -111,6 +119,7 @@ struct ActiveJob {
 
 class Service {
  public:
+  const ServeOptions& options() const { return opt_; }
   Service(const ServeOptions& o, fs::path data_dir)
       : opt_(o), store_(o.db_path), data_dir_(std::move(data_dir)) {
     char host[256] = "unknown";
@@ -170,7 +179,7 @@ class Service {
     while (!shutting_down_) {
       std::optional<JobRow> row;
       try {
-        row = store_.claim(owner, opt_.lease_s);
+        row = store_.claim(owner, opt_.lease_s, opt_.max_attempts);
       } catch (const std::exception& e) {
         std::cerr << "tuner serve: claiming a job failed: " << e.what() << "\n";
       }
@@ -199,7 +208,7 @@ class Service {
     std::string error;
     bool release = false;
     try {
-      JobOverrides over;
+      JobOverrides over = server_caps(opt_);
       if (opt_.job_threads > 0) over.threads = opt_.job_threads;
       over.out_dir = data_dir_.string();  // the job's outputs.dir never chooses the folder
       const PreparedJob pj = prepare_job(json::parse(row.job_json), "job " + row.id, over);
@@ -398,7 +407,7 @@ void add_routes(httplib::Server& svr, Service& svc) {
         PreparedJob pj;
         try {
           given = jobs::parse_json_text(req.body, "request body");
-          pj = prepare_job(given, "request body");
+          pj = prepare_job(given, "request body", server_caps(svc.options()));
         } catch (const jobs::JobError& e) {
           return send_error(res, 400, "invalid job", {{"issues", issues_json(e.issues())}});
         } catch (const std::exception& e) {

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
 
 namespace tuner_cli {
@@ -18,10 +19,13 @@ struct ServeOptions {
   int job_threads = 0;  ///< evaluator threads per job; 0 = the job's `threads`
   std::string token;    ///< bearer token; required for a non-loopback host
   std::size_t max_body_bytes = 1 << 20;
-  double request_timeout_s = 10.0;  ///< body + handler of a request, and each write
-  double header_timeout_s = 10.0;   ///< request line + headers of a request
-  int max_connections = 256;        ///< connections served at once; more are answered 503
-  double lease_s = 30.0;            ///< worker lease; renewed every heartbeat_s
+  double request_timeout_s = 10.0;         ///< body + handler of a request, and each write
+  double header_timeout_s = 10.0;          ///< request line + headers of a request
+  int max_connections = 256;               ///< connections served at once; more are answered 503
+  int max_attempts = 10;                   ///< starts of one job before it is FAILED
+  std::int64_t max_job_memory_mib = 4096;  ///< largest /limits/memory_mib a job may ask for
+  double max_job_plant_steps = 1e11;       ///< largest /limits/plant_steps a job may ask for
+  double lease_s = 30.0;                   ///< worker lease; renewed every heartbeat_s
   double heartbeat_s = 1.0;
 };
 

@@ -182,7 +182,7 @@ std::map<JobState, int> JobStore::counts() {
   return out;
 }
 
-std::optional<JobRow> JobStore::claim(const std::string& owner, double lease_s) {
+std::optional<JobRow> JobStore::claim(const std::string& owner, double lease_s, int max_attempts) {
   std::lock_guard<std::mutex> lock(mutex_);
   SQLite::Transaction t(*db_, SQLite::TransactionBehavior::IMMEDIATE);
   const double now = unix_now();
@@ -195,14 +195,29 @@ std::optional<JobRow> JobStore::claim(const std::string& owner, double lease_s) 
         now_utc, now_utc, now);
   }
   SQLite::Statement q(*db_,
-                      "SELECT id FROM jobs WHERE state = 'QUEUED' OR (state = 'RUNNING' AND "
-                      "lease_expires < ?) ORDER BY seq LIMIT 1");
-  q.bind(1, now);
-  if (!q.executeStep()) {
-    t.commit();
-    return std::nullopt;
+                      "SELECT id, attempts FROM jobs WHERE state = 'QUEUED' OR (state = "
+                      "'RUNNING' AND lease_expires < ?) ORDER BY seq LIMIT 1");
+  std::string id;
+  for (;;) {
+    q.bind(1, now);
+    if (!q.executeStep()) {
+      t.commit();
+      return std::nullopt;
+    }
+    id = q.getColumn(0).getString();
+    const int attempts = q.getColumn(1).getInt();
+    q.reset();
+    if (attempts < max_attempts) break;
+    // Started max_attempts times and never finished: a job that takes the server down would
+    // otherwise be picked up again at every restart.
+    run(*db_,
+        "UPDATE jobs SET state = 'FAILED', error = ?, finished_utc = ?, updated_utc = ?, "
+        "lease_owner = '' WHERE id = ?",
+        "started " + std::to_string(attempts) +
+            " times without finishing (the server stopped or died during each run); not "
+            "started again (tuner serve --max-attempts)",
+        now_utc, now_utc, id);
   }
-  const std::string id = q.getColumn(0).getString();
   q.reset();
   run(*db_,
       "UPDATE jobs SET state = 'RUNNING', lease_owner = ?, lease_expires = ?, "

@@ -81,8 +81,10 @@ class JobStore {
   std::map<JobState, int> counts();
 
   /// Claims the oldest QUEUED job, or a RUNNING one with an expired lease (cancel requested:
-  /// it becomes CANCELLED instead), for `owner` until now + lease_s. nullopt when none.
-  std::optional<JobRow> claim(const std::string& owner, double lease_s);
+  /// it becomes CANCELLED instead), for `owner` until now + lease_s. A job already claimed
+  /// `max_attempts` times (its runs never finished: the server stopped or died during each)
+  /// becomes FAILED with that reason instead. nullopt when none.
+  std::optional<JobRow> claim(const std::string& owner, double lease_s, int max_attempts);
   struct Heartbeat {
     bool owned = false;  ///< false: the lease was lost (another worker took the job)
     bool cancel_requested = false;

@@ -173,6 +173,13 @@ struct OutputsSpec {
   bool trace = false;
 };
 
+/// Resource caps (docs/jobs.md "limits"): what the job may use, checked against its estimate
+/// at validation and against the process at run time.
+struct LimitsSpec {
+  std::int64_t memory_mib = 4096;  ///< peak memory, MiB
+  double plant_steps = 1e11;       ///< plant integration steps in all
+};
+
 struct JobSpec {
   std::string name = "job";
   std::string description;
@@ -191,6 +198,7 @@ struct JobSpec {
   SimulationSpec simulation{};
   RbfFitSpec rbf_fit{};
   int threads = 0;  ///< 0 = all cores
+  LimitsSpec limits{};
   OutputsSpec outputs{};
 };
 
