@@ -82,9 +82,11 @@ set -e
 folder=$(ls -d "$tmp"/int/quickstart/[0-9]*/)
 if [ "$code" -eq 130 ]; then
   test ! -e "$folder/result.json"
-  # The printed command works as printed (it carries the --budget override).
-  printed=$(grep -o -- 'tuner run .* --resume .*' "$tmp/int.log" | head -n 1)
-  case "$printed" in *"--budget 150"*) ;; *) echo "resume command without --budget: $printed"; exit 1 ;; esac
+  # The printed command works as printed: the folder alone (the checkpoint recorded the
+  # --budget override and holds only the live state: no finished run in it).
+  printed=$(grep -o -- 'tuner run --resume .*' "$tmp/int.log" | head -n 1)
+  test "$printed" = "tuner run --resume ${folder%/}" || { echo "resume command: $printed"; exit 1; }
+  python3 -c 'import json,sys; c=json.load(open(sys.argv[1])); assert c["overrides"] == {"budget": 150} and "completed" not in c, c.keys()' "$folder/checkpoint.json"
   "$TUNER" ${printed#tuner } --threads 1 2>/dev/null >/dev/null
   echo "interrupted and resumed"
 else

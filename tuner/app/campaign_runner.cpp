@@ -132,10 +132,36 @@ CampaignOutcome run_campaign(const PreparedJob& pj, const fs::path& folder,
   tuner::Evaluator& evaluator = control.evaluator ? *control.evaluator : *own;
   if (control.on_start) control.on_start(evaluator);
 
-  json completed = checkpoint.value("completed", json::array());
+  // Finished runs: each written once to completed/<n>.json when it ends; the checkpoint holds
+  // how many there are and the live state of the current run only, so it does not grow with
+  // the number of runs (older checkpoints listed the runs themselves: still read).
+  const fs::path done_dir = folder / "completed";
+  json completed = json::array();
+  try {
+    if (checkpoint.contains("completed")) {
+      completed = checkpoint.at("completed");
+      if (!completed.is_array()) throw std::runtime_error("completed: not an array");
+    }
+    const int n = checkpoint.value("completed_runs", 0);
+    for (int k = 1; k <= n; ++k)
+      completed.push_back(read_json_file((done_dir / (std::to_string(k) + ".json")).string()));
+  } catch (const std::exception& e) {
+    throw std::runtime_error("cannot resume: " + cp_path.string() +
+                             " or its completed/ runs are "
+                             "damaged (" +
+                             e.what() + "); remove the run folder to start over");
+  }
   const int runs = static_cast<int>(job.optimizers.size() * job.seeds.size());
   int run_no = 0;
   const std::string t_start = checkpoint.value("started_utc", results::utc_now_iso8601());
+  auto write_checkpoint = [&](const json* current) {
+    json cp = {{"job_hash", pj.hash},
+               {"started_utc", t_start},
+               {"overrides", control.overrides},
+               {"completed_runs", completed.size()}};
+    if (current) cp["current"] = *current;
+    write_file_atomically(cp_path.string(), cp.dump() + "\n");
+  };
   for (const jobs::OptimizerSpec& os : job.optimizers) {
     for (std::uint64_t seed : job.seeds) {
       ++run_no;
@@ -143,25 +169,15 @@ CampaignOutcome run_campaign(const PreparedJob& pj, const fs::path& folder,
       spec.type = os.type;
       spec.label = os.name;
       spec.options = os.options;
-      bool done_before = false;
-      for (const auto& c : completed)
-        if (c.value("optimizer", std::string()) == spec.display_name() &&
-            c.value("seed", std::uint64_t{0}) == seed)
-          done_before = true;
-      if (done_before) continue;
+      // Runs finish in order: the first completed.size() are done.
+      if (run_no <= static_cast<int>(completed.size())) continue;
       tuner::RunControl ctl;
       ctl.stop = control.stop;
       const json& current = checkpoint.contains("current") ? checkpoint["current"] : json();
       if (current.is_object() && current.value("optimizer", std::string()) == spec.display_name() &&
           current.value("seed", std::uint64_t{0}) == seed)
         ctl.resume_from = current;
-      ctl.on_checkpoint = [&](const json& c) {
-        json cp = {{"job_hash", pj.hash},
-                   {"started_utc", t_start},
-                   {"completed", completed},
-                   {"current", c}};
-        write_file_atomically(cp_path.string(), cp.dump() + "\n");
-      };
+      ctl.on_checkpoint = [&](const json& c) { write_checkpoint(&c); };
       if (control.on_progress)
         ctl.on_progress = [&](const tuner::Progress& p) { control.on_progress(p, run_no, runs); };
       // The seed is the run index: scenario draws and optimizer streams are keyed by it.
@@ -174,10 +190,10 @@ CampaignOutcome run_campaign(const PreparedJob& pj, const fs::path& folder,
         return out;
       }
       completed.push_back(run_record_json(r));
-      write_file_atomically(
-          cp_path.string(),
-          json{{"job_hash", pj.hash}, {"started_utc", t_start}, {"completed", completed}}.dump() +
-              "\n");
+      fs::create_directories(done_dir);
+      write_file_atomically((done_dir / (std::to_string(completed.size()) + ".json")).string(),
+                            completed.back().dump() + "\n");
+      write_checkpoint(nullptr);
     }
   }
   OutputContext ctx{folder,     pj.given,  pj.resolved, pj.hash, job,

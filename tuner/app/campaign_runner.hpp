@@ -77,6 +77,9 @@ struct CampaignControl {
   /// Once, after the evaluator is built (before the first batch).
   std::function<void(const tuner::Evaluator&)> on_start;
   std::string command;  ///< provenance: the command that started the campaign
+  /// The command-line overrides the run started with ({"seed": S, "budget": N}), kept in the
+  /// checkpoint so that `tuner run --resume DIR` alone continues it.
+  nlohmann::json overrides = nlohmann::json::object();
   /// Evaluator to use (e.g. one with an MPI pair executor attached); null: build one.
   tuner::Evaluator* evaluator = nullptr;
 };

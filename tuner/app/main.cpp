@@ -53,14 +53,17 @@ int main(int argc, char** argv) {
   tuner_cli::RunOptions run;
   CLI::App* run_cmd = app.add_subcommand(
       "run", "Tune: run every optimizer and seed of a job and write a run folder");
-  run_cmd->add_option("job", run.job_path, "Job file (JSON)")->required();
+  run_cmd->add_option("job", run.job_path,
+                      "Job file (JSON); may be left out with --resume (the folder's job.json)");
   run_cmd->add_option("--threads", run.threads, "Worker threads (0 = all cores)")
       ->check(CLI::NonNegativeNumber);
   run_cmd->add_option("--seed", run.seed, "Run this seed only (replaces the job's seeds)");
   run_cmd->add_option("--budget", run.budget, "Evaluations per optimizer run (replaces the job's)")
       ->check(CLI::PositiveNumber);
   run_cmd->add_option("--out", run.out_dir, "Runs folder (default: the job's outputs.dir, runs)");
-  run_cmd->add_option("--resume", run.resume_dir, "Resume the interrupted run in this run folder");
+  run_cmd->add_option("--resume", run.resume_dir,
+                      "Resume the interrupted run in this run folder (with the overrides it "
+                      "started with)");
   run_cmd->add_flag("--json", run.json_output, "Print the summary as JSON on stdout");
 
   tuner_cli::ExperimentOptions ex;

@@ -86,7 +86,23 @@ class ProgressPrinter {
 
 }  // namespace
 
-int run_job(const RunOptions& opt) {
+int run_job(const RunOptions& given_options) {
+  // `tuner run --resume DIR` alone: the job of the folder with the overrides its checkpoint
+  // recorded (a --seed or --budget given now wins, and the job hash says whether it fits).
+  RunOptions opt = given_options;
+  if (opt.job_path.empty()) {
+    if (opt.resume_dir.empty())
+      throw InputError("tuner run", {{"", "give a job file, or --resume RUN_DIR"}});
+    opt.job_path = (fs::path(opt.resume_dir) / "job.json").string();
+    const fs::path cp = fs::path(opt.resume_dir) / "checkpoint.json";
+    if (fs::exists(cp)) {
+      const json recorded = read_json_file(cp.string()).value("overrides", json::object());
+      if (!opt.seed && recorded.contains("seed") && recorded["seed"].is_number_unsigned())
+        opt.seed = recorded["seed"].get<std::uint64_t>();
+      if (!opt.budget && recorded.contains("budget") && recorded["budget"].is_number_integer())
+        opt.budget = recorded["budget"].get<std::int64_t>();
+    }
+  }
   // Under mpirun every rank runs this set-up (parse the job, build the Evaluator); rank 0 alone
   // touches the run folder and runs the campaign. A failure on any rank is reported in the
   // handshake, so that no rank waits for another (distributed.hpp).
@@ -150,13 +166,8 @@ int run_job(const RunOptions& opt) {
   const jobs::JobSpec& job = pj.job;
   const std::string launcher =
       dist ? "mpirun -np " + std::to_string(dist->ranks()) + " " : std::string();
-  // The overrides the run started with: the checkpoint's job hash includes them, so resuming
-  // without them would be refused.
-  std::string overrides;
-  if (opt.seed) overrides += " --seed " + std::to_string(*opt.seed);
-  if (opt.budget) overrides += " --budget " + std::to_string(*opt.budget);
-  const std::string resume_hint =
-      launcher + "tuner run " + opt.job_path + overrides + " --resume " + folder.string();
+  // The checkpoint records the overrides, so the folder alone resumes the run.
+  const std::string resume_hint = launcher + "tuner run --resume " + folder.string();
   if (dist)
     dist->set_termination_message(
         "tuner: terminated by the MPI launcher (a rank died, or the job was cancelled); the run "
@@ -170,6 +181,8 @@ int run_job(const RunOptions& opt) {
   CampaignControl control;
   control.stop = &g_stop;
   control.command = opt.command;
+  if (opt.seed) control.overrides["seed"] = *opt.seed;
+  if (opt.budget) control.overrides["budget"] = *opt.budget;
   control.evaluator = evaluator_owner.get();
   control.on_start = [&](const tuner::Evaluator& evaluator) {
     std::cerr << "tuner: " << pj.problem.controller_type << ", " << evaluator.bounds().dimension()
