@@ -109,6 +109,19 @@ mkdir -p "$tmp/not-a-run"
 if "$TUNER" run "$SRC/jobs/examples/quickstart.json" --resume "$tmp/not-a-run" > /dev/null 2>&1; then
   echo "resumed a folder that is not a run folder"; exit 1
 fi
+# A checkpoint naming finished runs that are not there: a clear error, exit 1; the folder alone
+# (no job file given) resumes the finished run again, identically.
+cp -r "$early" "$tmp/damaged"
+python3 -c 'import json,sys; p=sys.argv[1]; c=json.load(open(p)); c["completed_runs"]=3; json.dump(c, open(p,"w"))' "$tmp/damaged/checkpoint.json"
+set +e
+"$TUNER" run --resume "$tmp/damaged" > /dev/null 2> "$tmp/damaged.log"
+code=$?
+set -e
+test "$code" -eq 1 && grep -q "cannot resume: .*checkpoint.json or its completed/ runs are damaged" "$tmp/damaged.log" ||
+  { echo "damaged checkpoint: exit $code"; cat "$tmp/damaged.log"; exit 1; }
+before=$(best_values "$early/result.json")
+"$TUNER" run --resume "$early" > /dev/null 2>&1
+test "$(best_values "$early/result.json")" = "$before"
 
 # 4. Bad job: exit 2, nothing written.
 echo '{"name": "../escape", "optimizers": [{"type": "pso", "populaton": 3}]}' > "$tmp/bad.json"
