@@ -14,6 +14,7 @@ PACKAGES=(
   libopenmpi-dev openmpi-bin
   chromium
   curl
+  python3 python3-yaml
 )
 
 missing=()

@@ -23,7 +23,13 @@ import struct
 import subprocess
 import sys
 
-import yaml
+try:
+    import yaml  # PyYAML: Debian's python3-yaml (scripts/setup.sh installs it)
+except ImportError:
+    # A python3 earlier on PATH (a virtualenv, pyenv) without PyYAML: Debian's own has it.
+    if sys.executable != "/usr/bin/python3" and os.path.exists("/usr/bin/python3"):
+        os.execv("/usr/bin/python3", ["/usr/bin/python3"] + sys.argv)
+    raise
 
 DIR, PREFIX = sys.argv[1], sys.argv[2]
 gains = json.load(open(os.path.join(DIR, "gains.json")))
