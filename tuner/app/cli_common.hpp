@@ -68,6 +68,19 @@ struct VerifyOptions {
 /// metric changed beyond it (or a rollout stopped that did not), 2 for bad input.
 int run_verify(const VerifyOptions& options);
 
+struct EvaluateOptions {
+  std::string job_path;
+  std::optional<std::uint64_t> seed;  ///< draws of this seed's final scoring (default: first)
+  std::optional<int> threads;
+  bool held_out = false;  ///< also score the held-out scenarios
+};
+/// `tuner evaluate JOB`: reads candidates (JSON objects by tuned-parameter name, one per line)
+/// on stdin and writes one JSON line per candidate: {line, cost, scenarios: [{scenario, cost,
+/// completed, stop_reason, metrics}], held_out_cost, held_out} or {line, error}. The draws are
+/// those of the final scoring of the run with the seed, so a run's best gains get its
+/// tuning_cost exactly. Exit 0 (a bad line is an error line), 2 for a bad job.
+int run_evaluate(const EvaluateOptions& options);
+
 /// A ROS 2 node name from a job name: characters outside [A-Za-z0-9_] become '_', and a
 /// leading digit gets a '_' prefix ("optimizer-comparison" -> "optimizer_comparison").
 std::string ros_node_name(const std::string& job_name);

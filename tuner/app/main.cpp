@@ -117,6 +117,19 @@ int main(int argc, char** argv) {
   exp->add_flag("--float", export_header.float_constants,
                 "header: float constants (each value rounded to the nearest float)");
 
+  tuner_cli::EvaluateOptions eo;
+  CLI::App* eval_cmd = app.add_subcommand(
+      "evaluate",
+      "Score candidate gains from stdin (JSON lines) with the job's objective: for outside "
+      "optimizers");
+  eval_cmd->add_option("job", eo.job_path, "Job file (JSON)")->required();
+  eval_cmd->add_option("--seed", eo.seed,
+                       "Scenario draws of the final scoring of this seed (default: the job's "
+                       "first)");
+  eval_cmd->add_option("--threads", eo.threads, "Worker threads (0 = all cores)")
+      ->check(CLI::NonNegativeNumber);
+  eval_cmd->add_flag("--held-out", eo.held_out, "Also score the held-out scenarios");
+
   tuner_cli::VerifyOptions vo;
   std::string verify_precision = "double";
   CLI::App* ver = app.add_subcommand(
@@ -220,6 +233,7 @@ int main(int argc, char** argv) {
     if (exp->parsed())
       return tuner_cli::run_export(export_run, export_format, export_optimizer, export_seed,
                                    export_node, export_header);
+    if (eval_cmd->parsed()) return tuner_cli::run_evaluate(eo);
     if (ver->parsed()) {
       vo.float32 = verify_precision == "float32";
       return tuner_cli::run_verify(vo);

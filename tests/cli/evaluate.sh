@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# `tuner evaluate JOB` for outside optimizers: the best gains of a run, sent as one JSON line,
+# get exactly the run's tuning and held-out costs and every scenario's metrics of its
+# result.json (the draws of that seed's final scoring); a bad line (out of bounds, unknown or
+# missing parameter, malformed JSON) is an error line naming the problem, the others are
+# still scored; a bad job exits 2.
+set -euo pipefail
+TUNER=$1
+SRC=$2
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+JOB="$SRC/jobs/examples/quickstart.json"
+"$TUNER" run "$JOB" --budget 12 --seed 3 --out "$tmp/runs" --json > "$tmp/run.json" 2> /dev/null
+folder=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["run_folder"])' "$tmp/run.json")
+python3 - "$folder/result.json" > "$tmp/in.jsonl" <<'PY'
+import json, sys
+best = json.load(open(sys.argv[1]))["runs"][0]["best_tuned"]
+print(json.dumps(best))
+print(json.dumps(dict(best, alpha=2.0)))
+print(json.dumps(dict(best, colour=1.0)))
+print(json.dumps({k: v for k, v in best.items() if k != "k_arm"}))
+print("{not json")
+print("")
+print(json.dumps(best))
+PY
+"$TUNER" evaluate "$JOB" --seed 3 --held-out < "$tmp/in.jsonl" > "$tmp/out.jsonl" 2> /dev/null
+python3 - "$folder/result.json" "$tmp/out.jsonl" <<'PY'
+import json, sys
+run = json.load(open(sys.argv[1]))["runs"][0]
+out = [json.loads(l) for l in open(sys.argv[2])]
+assert [o["line"] for o in out] == [1, 2, 3, 4, 5, 7], [o["line"] for o in out]
+for o in (out[0], out[5]):
+    assert o["cost"] == run["tuning_cost"] and o["held_out_cost"] == run["validation_cost"], o["cost"]
+    for got, want in zip(o["scenarios"] + o["held_out"], run["tuning"] + run["validation"]):
+        assert got["scenario"] == want["scenario"] and got["metrics"] == want["metrics"], got["scenario"]
+assert "outside its bounds [0.1, 1.0]" in out[1]["error"], out[1]
+assert '"colour" is not a tuned parameter' in out[2]["error"], out[2]
+assert '"k_arm" is missing' in out[3]["error"], out[3]
+assert out[4]["error"].startswith("malformed JSON"), out[4]
+print("evaluate: the run's best gains give its costs and metrics exactly; 4 bad lines answered")
+PY
+echo '{"optimizers": [{"type": "pso", "population": 1}]}' > "$tmp/bad.json"
+set +e
+"$TUNER" evaluate "$tmp/bad.json" < /dev/null > /dev/null 2> "$tmp/bad.err"
+code=$?
+set -e
+test "$code" -eq 2 && grep -q "/optimizers/0/population" "$tmp/bad.err"
+echo "1 passed, 0 failed"
