@@ -461,7 +461,7 @@ const std::map<std::string, std::vector<std::string>>& optimizer_field_types() {
       {"inertia_form", {"pso"}},
       {"velocity_clamp", {"pso"}},
       {"boundary", {"pso"}},
-      {"prune", {"pso"}},
+      {"prune", {"pso", "random"}},
       {"algorithm", {"nlopt"}},
       {"xtol_rel", {"nlopt"}},
       {"ftol_rel", {"nlopt"}},

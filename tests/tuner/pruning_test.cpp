@@ -278,12 +278,15 @@ TEST(Pruning, BoundedCostPairEqualsTwoSeparateCalls) {
 
 // A PSO run with pruning equals the unpruned run exactly (best point, cost, history), and
 // pruning saved rollouts.
-TEST(Pruning, PrunedPsoRunIsBitIdenticalToTheUnprunedRun) {
+// The run of `type` with pruning (thresholds from the optimizer) against the same run without:
+// the same best point, cost, history and final scores, and rollouts abandoned.
+void expect_pruned_run_equals_unpruned(const std::string& type, const nlohmann::json& options) {
   const TuningProblem p = problem_with_disturbances();
   OptimizerSpec with, without;
-  with.type = without.type = "pso";
-  with.options = {{"population", 8}, {"prune", true}};
-  without.options = {{"population", 8}, {"prune", false}};
+  with.type = without.type = type;
+  with.options = without.options = options;
+  with.options["prune"] = true;
+  without.options["prune"] = false;
   Evaluator e1(p, 2), e2(p, 1);
   const RunResult a = run_tuning(e1, with, 1, 1, 64);
   const RunResult b = run_tuning(e2, without, 1, 1, 64);
@@ -297,6 +300,16 @@ TEST(Pruning, PrunedPsoRunIsBitIdenticalToTheUnprunedRun) {
   EXPECT_EQ(b.stats.rollouts_abandoned + b.stats.rollouts_skipped, 0);
   EXPECT_GT(a.stats.rollouts_abandoned + a.stats.rollouts_skipped, 0);
   EXPECT_GT(a.stats.simulated_seconds_saved, b.stats.simulated_seconds_saved);
+}
+
+TEST(Pruning, PrunedPsoRunIsBitIdenticalToTheUnprunedRun) {
+  expect_pruned_run_equals_unpruned("pso", {{"population", 8}});
+}
+
+// Random search keeps the least cost: a candidate whose cost cannot beat the best so far
+// changes nothing, so the threshold of every candidate is the best before its batch.
+TEST(Pruning, PrunedRandomSearchIsBitIdenticalToTheUnprunedRun) {
+  expect_pruned_run_equals_unpruned("random", {{"batch", 8}});
 }
 
 }  // namespace

@@ -173,6 +173,7 @@ std::unique_ptr<Optimizer> make_optimizer(const OptimizerSpec& spec, const Bound
     RandomSearchOptions o;
     r.get("batch", &o.batch_size);
     r.get("target_cost", &o.target_cost);
+    r.get("prune", &o.prune);
     r.check_unknown();
     o.max_evaluations = budget;
     o.seed = seed;

@@ -72,6 +72,19 @@ void RandomSearch::tell(const Eigen::VectorXd& costs_in) {
         "used the budget of " + std::to_string(options_.max_evaluations) + " evaluations");
 }
 
+bool RandomSearch::prune_thresholds(Eigen::VectorXd* thresholds) const {
+  if (!options_.prune || !pending_) return false;
+  // tell() changes the best (and so the history and the target test) only for a cost below
+  // the best so far (strict <, whichever candidate of the batch comes first), so any cost >=
+  // the best before the batch has the effect of any other such cost. Before the first finite
+  // cost there is no threshold.
+  const double t = progress_.best_x.size() > 0 && std::isfinite(progress_.best_cost)
+                       ? progress_.best_cost
+                       : std::numeric_limits<double>::infinity();
+  *thresholds = Eigen::VectorXd::Constant(pending_x_.cols(), t);
+  return true;
+}
+
 Summary RandomSearch::summary() const {
   Summary s = Optimizer::summary();
   s.seed = options_.seed;

@@ -25,6 +25,9 @@ struct RandomSearchOptions {
   std::uint64_t run_index = 0;
   /// Evaluated first, as candidate 0 (empty: none). Must lie in the bounds' dimension.
   Eigen::VectorXd initial_point;
+  /// Offer the best cost so far as every candidate's pruning threshold (prune_thresholds()):
+  /// only a candidate below it changes the search (its best, history and termination).
+  bool prune = true;
 
   bool IsValid(std::string* why) const;
 };
@@ -36,6 +39,7 @@ class RandomSearch final : public Optimizer {
   std::string name() const override { return "RANDOM_SEARCH"; }
   void ask(Eigen::MatrixXd* candidates) override;
   void tell(const Eigen::VectorXd& costs) override;
+  bool prune_thresholds(Eigen::VectorXd* thresholds) const override;
   Summary summary() const override;
   nlohmann::json save_state() const override;
   void restore_state(const nlohmann::json& state) override;
