@@ -1,10 +1,12 @@
 #include "controllers/gain_file.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <initializer_list>
 #include <set>
 #include <stdexcept>
 
+#include "common/hash.hpp"
 #include "plant/model_json.hpp"
 
 namespace controllers {
@@ -185,7 +187,10 @@ GainFile parse_gain_file(const json& f) {
   if (version.get<int>() >= 3) {
     g.plant = at(f, "plant", "");
     g.plant_hash = string_at(f, "plant_hash", "");
-    const std::string computed = plant::description_hash(gain_file_plant(g));
+    gain_file_plant(g);  // a valid description
+    // The hash of the plant as written (nlohmann's dump: sorted keys, shortest round-trip
+    // numbers), so that it does not depend on this machine recomputing derived fields.
+    const std::string computed = common::fnv1a64_hex(g.plant.dump());
     if (computed != g.plant_hash)
       bad("/plant_hash", "\"" + g.plant_hash + "\" does not match /plant (its hash is \"" +
                              computed + "\"): the file was edited in one place only");
@@ -210,20 +215,26 @@ void check_gain_file_plant(const GainFile& file, const plant::Model& nominal, Pl
   if (file.plant.is_null() || check == PlantCheck::kAllowOther) return;
   const std::string given = plant::description_hash(nominal.description());
   if (given == file.plant_hash) return;
+  // Not the same text: the same plant all the same when every difference is a number equal
+  // to round-off (1e-12 relative; e.g. rpy angles that another Eigen derives from the same
+  // rotation in the last bit, or a record written before the rotation was stored).
   const json tuned = plant::description_to_json(gain_file_plant(file));
   const json other = plant::description_to_json(nominal.description());
-  std::string where;
-  const json patch = json::diff(tuned, other);
-  if (!patch.empty()) {
-    const std::string path = patch[0].value("path", std::string());
+  for (const json& op : json::diff(tuned, other)) {
+    const std::string path = op.value("path", std::string());
     const json::json_pointer ptr(path);
-    where = ": first difference at /plant" + path + " (" +
-            (tuned.contains(ptr) ? tuned[ptr].dump() : std::string("absent")) + " in the file, " +
-            (other.contains(ptr) ? other[ptr].dump() : std::string("absent")) + " given)";
+    const json a = tuned.contains(ptr) ? tuned[ptr] : json();
+    const json b = other.contains(ptr) ? other[ptr] : json();
+    if (a.is_number() && b.is_number()) {
+      const double x = a.get<double>(), y = b.get<double>();
+      if (std::abs(x - y) <= 1e-12 * std::max({1.0, std::abs(x), std::abs(y)})) continue;
+    }
+    bad("/plant", "the gains were tuned on plant " + file.plant_hash +
+                      ", the nominal model given is " + given + ": first difference at /plant" +
+                      path + " (" + (a.is_null() ? std::string("absent") : a.dump()) +
+                      " in the file, " + (b.is_null() ? std::string("absent") : b.dump()) +
+                      " given); allow another plant explicitly to use them on it");
   }
-  bad("/plant", "the gains were tuned on plant " + file.plant_hash +
-                    ", the nominal model given is " + given + where +
-                    "; allow another plant explicitly to use them on it");
 }
 
 std::vector<std::string> channel_names(const plant::Model& nominal) {

@@ -1,6 +1,9 @@
 // JobSpec: conversion of a validated job into typed structs, and back ("as resolved").
 #include "jobs/job_spec.hpp"
 
+#include <unistd.h>
+
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -525,7 +528,8 @@ JobSpec parse(const json& job, const std::string& file) {
   spec.threads = integer(job, "threads", 0);
 
   const json& limits = sub(job, "limits");
-  if (has(limits, "memory_mib")) spec.limits.memory_mib = limits["memory_mib"].get<std::int64_t>();
+  spec.limits.memory_mib = has(limits, "memory_mib") ? limits["memory_mib"].get<std::int64_t>()
+                                                     : default_memory_limit_mib();
   spec.limits.plant_steps = num(limits, "plant_steps", spec.limits.plant_steps);
 
   const json& out = sub(job, "outputs");
@@ -635,10 +639,23 @@ json resolved_json(const JobSpec& spec) {
   return j;
 }
 
+std::int64_t default_memory_limit_mib() {
+  const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGESIZE);
+  const double half_mib =
+      pages > 0 && page > 0
+          ? static_cast<double>(pages) * static_cast<double>(page) / 2.0 / (1024.0 * 1024.0)
+          : 0.0;
+  return std::max<std::int64_t>(4096, static_cast<std::int64_t>(half_mib));
+}
+
 std::string job_hash(const JobSpec& spec) {
-  // The caps decide whether a job runs, not its numbers.
+  // The caps decide whether a job runs, not its numbers; the mount rotation is the exact
+  // form of the rpy angles beside it. Both are left out, so that the hash of a job (and the
+  // checkpoints keyed by it) does not change with fields that add no information.
   json j = resolved_json(spec);
   j.erase("limits");
+  const json::json_pointer rotation("/plant/arm/mount/rotation");
+  if (j.contains(rotation)) j["plant"]["arm"]["mount"].erase("rotation");
   return common::fnv1a64_hex(j.dump());
 }
 

@@ -20,6 +20,7 @@ out = sys.argv[2]
 def job(name, **change):
     j = json.loads(json.dumps(q))
     j["name"] = name
+    j["limits"] = {"memory_mib": 4096}  # the default depends on the machine's memory
     for k, v in change.items():
         j[k] = v
     json.dump(j, open(f"{out}/{name}.json", "w"))

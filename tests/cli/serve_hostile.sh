@@ -5,6 +5,8 @@
 #      connected; each is cut off at the header deadline (--header-timeout 2: closed within 4 s).
 #   2. a chunked upload (5 MiB) is answered 411 without its body being read: the server's
 #      resident memory stays below 100 MiB;
+#   2b. a refused request (no token) is answered once and its connection closed, its body
+#      unread; "Expect: 100-continue" gets the 401 instead of the go-ahead;
 #   3. a 20 kB job id is answered 4xx at once;
 #   4. beyond --max-connections a client is answered 503 at once, and served again when the
 #      others are gone.
@@ -115,6 +117,25 @@ status, dt = request(b"POST /jobs HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer T
 assert status == 411, status
 assert rss_mib() < 100, rss_mib()
 print(f"chunked 5 MiB upload: 411 in {dt * 1000:.0f} ms; server RSS {rss_mib():.0f} MiB")
+
+# 2b. A refused request's body is not read and is not taken for a next request: 401, then the
+# connection closes (no stray 400); with "Expect: 100-continue" the 401 comes instead of the
+# go-ahead.
+for expect in (b"", b"Expect: 100-continue\r\n"):
+    s = connect()
+    s.settimeout(5)
+    s.sendall(b"POST /jobs HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n" + expect +
+              b"Content-Length: 13\r\n\r\n" + (b"" if expect else b'{"name": "x"}'))
+    data = b""
+    while True:
+        chunk = s.recv(65536)
+        if not chunk:
+            break
+        data += chunk
+    s.close()
+    assert data.startswith(b"HTTP/1.1 401 "), data[:80]
+    assert data.count(b"HTTP/1.1 ") == 1 and b"100 Continue" not in data, data
+print("unauthorised POST: one 401, body unread, connection closed (with and without Expect)")
 
 # 3. Huge id.
 status, dt = request(b"GET /jobs/" + b"a" * 20000 + b" HTTP/1.1\r\nHost: x\r\n"

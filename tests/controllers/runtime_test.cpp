@@ -384,6 +384,11 @@ TEST(RuntimeController, RefusesAnotherNominalPlantUnlessAllowed) {
         0u)
         << msg;
   }
+  // A difference of round-off size (here 7 ulp of a mass) is the same plant.
+  plant::ModelDescription rounded = model().description();
+  rounded.links[1].mass *= 1.0 + 1e-15;
+  ASSERT_NE(plant::description_hash(rounded), file["plant_hash"].get<std::string>());
+  EXPECT_NO_THROW(RuntimeController::from_json(file, plant::Model(rounded)));
   const RuntimeController allowed =
       RuntimeController::from_json(file, other, GainPrecision::kDouble, PlantCheck::kAllowOther);
   EXPECT_EQ(allowed.controller().nominal_model().description().links[1].mass,

@@ -145,6 +145,14 @@ CampaignOutcome run_campaign(const PreparedJob& pj, const fs::path& folder,
     const int n = checkpoint.value("completed_runs", 0);
     for (int k = 1; k <= n; ++k)
       completed.push_back(read_json_file((done_dir / (std::to_string(k) + ".json")).string()));
+    // A checkpoint that listed its finished runs: each goes to completed/<k>.json now, before
+    // the next checkpoint records only their number.
+    if (checkpoint.contains("completed") && !completed.empty()) {
+      fs::create_directories(done_dir);
+      for (size_t k = 0; k < completed.size(); ++k)
+        write_file_atomically((done_dir / (std::to_string(k + 1) + ".json")).string(),
+                              completed[k].dump() + "\n");
+    }
   } catch (const std::exception& e) {
     throw std::runtime_error("cannot resume: " + cp_path.string() +
                              " or its completed/ runs are "
@@ -162,6 +170,9 @@ CampaignOutcome run_campaign(const PreparedJob& pj, const fs::path& folder,
     if (current) cp["current"] = *current;
     write_file_atomically(cp_path.string(), cp.dump() + "\n");
   };
+  // A new run folder gets its checkpoint at once: the overrides are recorded before the first
+  // batch, so the folder alone resumes the run whenever it stops.
+  if (!out.resumed) write_checkpoint(nullptr);
   for (const jobs::OptimizerSpec& os : job.optimizers) {
     for (std::uint64_t seed : job.seeds) {
       ++run_no;

@@ -66,6 +66,9 @@ int run_evaluate(const EvaluateOptions& o) {
   // The draws of the final scoring of the run with this seed: a run's best gains get exactly
   // its tuning_cost (and validation_cost).
   const std::uint64_t run = o.seed ? *o.seed : pj.job.seeds.front();
+  if (pj.job.rbf_fit.mode != jobs::RbfFitSpec::Mode::kNone)
+    std::cerr << "tuner evaluate: note: the job fits the RBF weights (rbf_fit), which a run's "
+                 "final scoring uses; candidates here run with the job's initial networks\n";
   std::cerr << "tuner evaluate: " << pj.problem.controller_type << ", tuned parameters";
   for (const auto& n : ev.tuned_names()) std::cerr << " " << n;
   std::cerr << "; draws of the final scoring of seed " << run

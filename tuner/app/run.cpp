@@ -94,6 +94,8 @@ int run_job(const RunOptions& given_options) {
     if (opt.resume_dir.empty())
       throw InputError("tuner run", {{"", "give a job file, or --resume RUN_DIR"}});
     opt.job_path = (fs::path(opt.resume_dir) / "job.json").string();
+  }
+  if (!opt.resume_dir.empty()) {
     const fs::path cp = fs::path(opt.resume_dir) / "checkpoint.json";
     if (fs::exists(cp)) {
       const json recorded = read_json_file(cp.string()).value("overrides", json::object());
@@ -223,8 +225,8 @@ int run_job(const RunOptions& given_options) {
               << " MiB (the estimate was "
               << human_bytes(estimate_resources(job, pj.problem, job.threads).peak_bytes)
               << "); it stopped after its last batch, and the run folder keeps that checkpoint. "
-                 "Raise the limit in the job and resume with:\n  "
-              << resume_hint << "\n";
+                 "Raise /limits/memory_mib in "
+              << (folder / "job.json").string() << " and resume with:\n  " << resume_hint << "\n";
     return 1;
   }
   if (outcome.interrupted) {

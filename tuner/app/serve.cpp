@@ -593,22 +593,45 @@ int run_serve(const ServeOptions& o) {
   svr.set_tcp_nodelay(true);
   const std::string bearer = o.token.empty() ? "" : "Bearer " + o.token;
   // After the headers, before the body is read: the token, then the framing of the body.
-  svr.set_pre_routing_handler([bearer](const httplib::Request& req, httplib::Response& res) {
+  // After the headers, before the body is read: the token, then the framing of the body. A
+  // refused request's body is never read, so its connection closes after the answer; a client
+  // that asks "Expect: 100-continue" gets the answer instead of the go-ahead.
+  const std::size_t max_body = o.max_body_bytes;
+  auto refusal = [bearer, max_body](const httplib::Request& req, httplib::Response& res) {
     if (!bearer.empty() && !same_secret(req.get_header_value("Authorization"), bearer)) {
       res.set_header("WWW-Authenticate", "Bearer");
       send_error(res, 401, "missing or wrong bearer token (header Authorization: Bearer TOKEN)");
-      return httplib::Server::HandlerResponse::Handled;
+      return 401;
     }
     if (req.has_header("Transfer-Encoding")) {
       // A chunked body has no length to check before reading it: the client sends one.
       send_error(res, 411, "send the body with a Content-Length (chunked bodies are not read)");
-      res.set_header("Connection", "close");
-      return httplib::Server::HandlerResponse::Handled;
+      return 411;
     }
-    return httplib::Server::HandlerResponse::Unhandled;
+    const std::string length = req.get_header_value("Content-Length");
+    const bool digits = !length.empty() && std::all_of(length.begin(), length.end(),
+                                                       [](char c) { return c >= '0' && c <= '9'; });
+    if (digits && (length.size() > 18 || std::stoull(length) > max_body)) {
+      send_error(res, 413, "request body larger than " + std::to_string(max_body) + " bytes");
+      return 413;
+    }
+    return 0;
+  };
+  svr.set_pre_routing_handler([refusal](const httplib::Request& req, httplib::Response& res) {
+    if (refusal(req, res) == 0) return httplib::Server::HandlerResponse::Unhandled;
+    close_connection_after_response();
+    return httplib::Server::HandlerResponse::Handled;
   });
+  svr.set_expect_100_continue_handler(
+      [refusal](const httplib::Request& req, httplib::Response& res) {
+        const int status = refusal(req, res);
+        if (status == 0) return 100;
+        close_connection_after_response();
+        return status;
+      });
   svr.set_error_handler([&o](const httplib::Request&, httplib::Response& res) {
     if (!res.body.empty()) return;
+    if (res.status == 413) close_connection_after_response();
     if (res.status == 413)
       send_error(res, 413,
                  "request body larger than " + std::to_string(o.max_body_bytes) + " bytes");

@@ -12,6 +12,7 @@
 #include <cstring>
 #include <functional>
 #include <string>
+#include <system_error>
 #include <thread>
 
 namespace tuner_cli {
@@ -19,6 +20,9 @@ namespace tuner_cli {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+thread_local bool t_close_after_response = false;
+thread_local bool t_inline = false;  // a task run on the accepting thread (ConnectionThreads)
 
 Clock::duration seconds(double s) {
   return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
@@ -74,6 +78,7 @@ class DeadlineStream final : public httplib::Stream {
   void begin_request() {
     deadline_ = Clock::now() + seconds(limits_.header_timeout_s);
     bytes_ = 0;
+    writing_ = false;
   }
   void begin_body() { deadline_ = Clock::now() + seconds(limits_.request_timeout_s); }
 
@@ -81,7 +86,8 @@ class DeadlineStream final : public httplib::Stream {
     return buffered() || wait_for(fd_, POLLIN, deadline_, server_);
   }
   bool is_writable() const override {
-    return wait_for(fd_, POLLOUT, Clock::now() + seconds(limits_.request_timeout_s), server_);
+    return wait_for(fd_, POLLOUT, writing_ ? write_deadline_ : Clock::now() + write_window(),
+                    server_);
   }
 
   ssize_t read(char* ptr, size_t size) override {
@@ -103,9 +109,21 @@ class DeadlineStream final : public httplib::Stream {
     return static_cast<ssize_t>(n);
   }
 
+  // The whole response within request_timeout_s of its first byte: a client that reads
+  // slowly is cut off like one that writes slowly. Sends do not block (a partial send is
+  // fine: httplib writes the rest).
   ssize_t write(const char* ptr, size_t size) override {
-    if (!is_writable()) return -1;
-    return ::send(fd_, ptr, size, MSG_NOSIGNAL);
+    if (!writing_) {
+      writing_ = true;
+      write_deadline_ = Clock::now() + write_window();
+    }
+    if (!wait_for(fd_, POLLOUT, write_deadline_, server_)) {
+      cut_off_ = true;
+      return -1;
+    }
+    const ssize_t n = ::send(fd_, ptr, size, MSG_NOSIGNAL | MSG_DONTWAIT);
+    if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR)) return 0;
+    return n;
   }
 
   void get_remote_ip_and_port(std::string& ip, int& port) const override {
@@ -120,7 +138,10 @@ class DeadlineStream final : public httplib::Stream {
   const int fd_;
   const std::atomic<socket_t>& server_;
   const HttpLimits& limits_;
+  Clock::duration write_window() const { return seconds(limits_.request_timeout_s); }
   Clock::time_point deadline_{};
+  Clock::time_point write_deadline_{};
+  bool writing_ = false;
   size_t bytes_ = 0;
   char buf_[4096];
   size_t off_ = 0, size_ = 0;
@@ -139,16 +160,23 @@ class ConnectionThreads final : public httplib::TaskQueue {
       inline_run = running_ >= cap_;
       if (!inline_run) ++running_;
     }
-    if (inline_run) {
-      fn();
-      return;
+    if (!inline_run) {
+      try {
+        std::thread([this, fn] {
+          fn();
+          std::lock_guard<std::mutex> lock(m_);
+          --running_;
+          done_.notify_all();
+        }).detach();
+        return;
+      } catch (const std::system_error&) {  // no thread to be had: answer 503 here
+        std::lock_guard<std::mutex> lock(m_);
+        --running_;
+      }
     }
-    std::thread([this, fn = std::move(fn)] {
-      fn();
-      std::lock_guard<std::mutex> lock(m_);
-      --running_;
-      done_.notify_all();
-    }).detach();
+    t_inline = true;
+    fn();
+    t_inline = false;
   }
   void shutdown() override {
     std::unique_lock<std::mutex> lock(m_);
@@ -172,6 +200,26 @@ void refuse_busy(int fd) {
   ::send(fd, response.data(), response.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
 }
 
+// Closes after the peer has had the response: the write side first, then what the peer still
+// sends (an unread body) is drained for a moment, so that closing with unread bytes does not
+// reset the connection and discard the response on the way.
+void lingering_close(int fd, int ms) {
+  ::shutdown(fd, SHUT_WR);
+  char buf[4096];
+  const auto until = Clock::now() + std::chrono::milliseconds(ms);
+  size_t drained = 0;
+  while (drained < (256u << 10)) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(until - Clock::now());
+    if (left.count() <= 0) break;
+    pollfd p{fd, POLLIN, 0};
+    if (::poll(&p, 1, static_cast<int>(left.count())) <= 0) break;
+    const ssize_t n = ::recv(fd, buf, sizeof buf, MSG_DONTWAIT);
+    if (n <= 0) break;
+    drained += static_cast<size_t>(n);
+  }
+  ::close(fd);
+}
+
 }  // namespace
 
 GuardedServer::GuardedServer(const HttpLimits& limits) : limits_(limits) {
@@ -179,9 +227,15 @@ GuardedServer::GuardedServer(const HttpLimits& limits) : limits_(limits) {
   new_task_queue = [cap] { return new ConnectionThreads(cap); };
 }
 
+void close_connection_after_response() {
+  t_close_after_response = true;
+}
+
 bool GuardedServer::process_and_close_socket(socket_t sock) {
   bool ret = false;
-  if (live_.fetch_add(1) >= limits_.max_connections) {
+  // On the accepting thread (no connection thread left) a connection is only ever refused:
+  // serving it there would stop every accept while it lasts.
+  if (live_.fetch_add(1) >= limits_.max_connections || t_inline) {
     refuse_busy(sock);
   } else {
     DeadlineStream strm(sock, svr_sock_, limits_);
@@ -192,14 +246,14 @@ bool GuardedServer::process_and_close_socket(socket_t sock) {
         break;
       strm.begin_request();
       bool closed = false;
+      t_close_after_response = false;
       ret = process_request(strm, left == 1, closed,
                             [&strm](httplib::Request&) { strm.begin_body(); });
-      if (!ret || closed || strm.cut_off()) break;
+      if (!ret || closed || strm.cut_off() || t_close_after_response) break;
     }
   }
   live_.fetch_sub(1);
-  ::shutdown(sock, SHUT_RDWR);
-  ::close(sock);
+  lingering_close(sock, t_inline ? 20 : 200);
   return ret;
 }
 

@@ -33,6 +33,11 @@ struct HttpLimits {
   std::size_t max_request_bytes = (1u << 20) + (64u << 10);  ///< per request, headers + body
 };
 
+/// Called from a handler (pre-routing included) of GuardedServer: the connection closes after
+/// this request's response (for a request whose body was not read, so that its bytes are not
+/// taken for the next request).
+void close_connection_after_response();
+
 class GuardedServer : public httplib::Server {
  public:
   explicit GuardedServer(const HttpLimits& limits);

@@ -176,9 +176,14 @@ struct OutputsSpec {
 /// Resource caps (docs/jobs.md "limits"): what the job may use, checked against its estimate
 /// at validation and against the process at run time.
 struct LimitsSpec {
-  std::int64_t memory_mib = 4096;  ///< peak memory, MiB
+  std::int64_t memory_mib = 4096;  ///< peak memory, MiB (a parsed job: default_memory_limit_mib())
   double plant_steps = 1e11;       ///< plant integration steps in all
 };
+
+/// The default of /limits/memory_mib: half of this machine's physical memory, at least 4096
+/// MiB (the rollouts in flight grow with the cores, and machines with more cores have more
+/// memory).
+std::int64_t default_memory_limit_mib();
 
 struct JobSpec {
   std::string name = "job";
