@@ -217,7 +217,7 @@ void check_gain_file_plant(const GainFile& file, const plant::Model& nominal, Pl
   if (given == file.plant_hash) return;
   // Not the same text: the same plant all the same when every difference is a number equal
   // to round-off (1e-12 relative; e.g. rpy angles that another Eigen derives from the same
-  // rotation in the last bit, or a record written before the rotation was stored).
+  // rotation in the last bit, or a record of a version that stored no rotation).
   const json tuned = plant::description_to_json(gain_file_plant(file));
   const json other = plant::description_to_json(nominal.description());
   for (const json& op : json::diff(tuned, other)) {

@@ -146,7 +146,7 @@ class Issues {
 // Schema: compiled once; lookup of the schema node that governs an instance location.
 
 // The schema without its "uniqueItems" keywords: valijson compares every pair of items
-// (150,000 seeds took 3 minutes); unique_items_issues() checks the same arrays in linear time.
+// (quadratic); unique_items_issues() checks the same arrays in linear time.
 json schema_for_validation(json node) {
   if (node.is_object()) {
     node.erase("uniqueItems");
@@ -978,8 +978,8 @@ std::vector<JobIssue> validate(const json& job, const std::string& /*file*/) {
 
 namespace {
 
-// Duplicate keys of a JSON text, by SAX events (nlohmann's callback parser revisits a parent's
-// elements at the end of every object: 250,000 links took 14 s; these events are linear).
+// Duplicate keys of a JSON text, by SAX events, in linear time (nlohmann's callback parser
+// revisits a parent's elements at the end of every object: quadratic in the objects).
 class DuplicateKeys {
  public:
   std::vector<JobIssue> issues;

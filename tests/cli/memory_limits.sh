@@ -5,9 +5,9 @@
 #      run, and each one's peak RSS (VmHWM) stays below the estimate `tuner run` records
 #      (`memory` in the --json summary);
 #   2. jobs that would exhaust memory or run for days (10^8 RBF nodes, dt = 1e-5 s over 600 s,
-#      a swarm of 5e7, 10,000 scenarios) and 1 MiB inputs that used to take minutes to
-#      validate (150,000 seeds, 250,000 empty links) are refused by `tuner validate` in under
-#      2 s each, with a peak RSS below 200 MiB.
+#      a swarm of 5e7, 10,000 scenarios) and 1 MiB inputs that a quadratic check would take
+#      minutes over (150,000 seeds, 250,000 empty links) are refused by `tuner validate` in
+#      under 2 s each, with a peak RSS below 200 MiB.
 set -euo pipefail
 TUNER=$1
 SRC=$2

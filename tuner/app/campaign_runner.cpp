@@ -145,7 +145,7 @@ CampaignOutcome run_campaign(const PreparedJob& pj, const fs::path& folder,
     const int n = checkpoint.value("completed_runs", 0);
     for (int k = 1; k <= n; ++k)
       completed.push_back(read_json_file((done_dir / (std::to_string(k) + ".json")).string()));
-    // A checkpoint that listed its finished runs: each goes to completed/<k>.json now, before
+    // A checkpoint that lists its finished runs: each goes to completed/<k>.json here, before
     // the next checkpoint records only their number.
     if (checkpoint.contains("completed") && !completed.empty()) {
       fs::create_directories(done_dir);
