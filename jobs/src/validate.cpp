@@ -1057,7 +1057,8 @@ json parse_json_text(const std::string& text, const std::string& file) {
   return j;
 }
 
-int validate_files(const std::vector<std::string>& files, std::ostream& err) {
+int validate_files(const std::vector<std::string>& files, std::ostream& err,
+                   const FileCheck& check) {
   int status = 0;
   for (const auto& f : files) {
     std::vector<JobIssue> issues;
@@ -1067,7 +1068,7 @@ int validate_files(const std::vector<std::string>& files, std::ostream& err) {
       issues.push_back({"", why});
     } else {
       try {
-        issues = validate(parse_json_text(*text, f), f);
+        issues = check ? check(*text, f) : validate(parse_json_text(*text, f), f);
       } catch (const JobError& e) {
         issues = e.issues();
       } catch (const std::exception& e) {

@@ -281,8 +281,9 @@ GainSet gain_set_from_record(const json& record, const std::string& optimizer,
   const json::json_pointer plant_ptr("/job_resolved/plant");
   if (!record.contains(plant_ptr)) bad("/job_resolved/plant", "missing: the record names no plant");
   g.plant = record[plant_ptr];
-  g.plant = plant::description_to_json(controllers::gain_file_plant(g));
-  g.plant_hash = plant::description_hash(controllers::gain_file_plant(g));
+  const plant::ModelDescription nominal_plant = controllers::gain_file_plant(g);  // parsed once
+  g.plant = plant::description_to_json(nominal_plant);
+  g.plant_hash = plant::description_hash(nominal_plant);
 
   const json prov = record.value("provenance", json::object());
   g.provenance = {{"tool_version", prov.value("tool_version", std::string())},
@@ -299,7 +300,7 @@ GainSet gain_set_from_record(const json& record, const std::string& optimizer,
   // period > 0, settings, values within their bounds, network sizes): a corrupted record gives
   // no gain file.
   try {
-    const plant::Model nominal(controllers::gain_file_plant(g));
+    const plant::Model nominal(nominal_plant);
     const auto c = controllers::controller_from_gain_file(g, nominal);
     controllers::params_from_gain_file(g, *c);
   } catch (const std::invalid_argument& e) {

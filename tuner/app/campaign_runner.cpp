@@ -22,9 +22,9 @@ namespace {
 // The checks only the engine can make, so that a job `tuner validate` accepts runs: the
 // resources within the job's caps (first: the other checks build objects of the job's sizes),
 // the arm reference reachable, each optimizer's options consistent with the budget.
-void preflight(const PreparedJob& p, const std::string& file) {
-  std::vector<jobs::JobIssue> issues =
-      resource_issues(estimate_resources(p.job, p.problem, p.job.threads), p.job.limits);
+void preflight(PreparedJob& p, const std::string& file) {
+  p.resources = estimate_resources(p.job, p.problem, p.job.threads);
+  std::vector<jobs::JobIssue> issues = resource_issues(p.resources, p.job.limits);
   if (!issues.empty()) throw jobs::JobError(file, std::move(issues));
   const plant::Model nominal(p.problem.plant);
   try {
@@ -86,24 +86,21 @@ PreparedJob load_job_file(const std::string& path, const JobOverrides& overrides
 }
 
 int validate_job_files(const std::vector<std::string>& files, std::ostream& err) {
-  int status = 0;
-  for (const auto& f : files) {
+  // The job layer's file loop with the whole check of load_job_file() (JobError issues go
+  // through the loop).
+  return jobs::validate_files(files, err, [](const std::string& text, const std::string& file) {
     std::vector<jobs::JobIssue> issues;
     try {
-      load_job_file(f);
-    } catch (const jobs::JobError& e) {
-      issues = e.issues();
+      prepare_job(jobs::parse_json_text(text, file), file);
     } catch (const InputError& e) {
       for (const auto& i : e.issues()) issues.push_back({i.pointer, i.message});
+    } catch (const jobs::JobError&) {
+      throw;
     } catch (const std::exception& e) {
       issues.push_back({"", e.what()});
     }
-    for (const auto& i : issues)
-      err << f << ": " << (i.pointer.empty() ? "(document)" : i.pointer) << ": " << i.message
-          << '\n';
-    if (!issues.empty()) status = 2;
-  }
-  return status;
+    return issues;
+  });
 }
 
 void write_job_files(const PreparedJob& p, const fs::path& folder) {

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "jobs/job_spec.hpp"
+#include "resources.hpp"
 #include "tuner/campaign.hpp"
 #include "tuner/evaluator.hpp"
 
@@ -45,6 +46,7 @@ struct PreparedJob {
   nlohmann::json resolved;  ///< jobs::resolved_json(job)
   std::string hash;         ///< jobs::job_hash of the job without threads and outputs.dir
   tuner::TuningProblem problem;
+  ResourceEstimate resources;  ///< estimate_resources() of the job, checked against its limits
 };
 
 /// Parses, validates and maps a job. Throws jobs::JobError (every issue, `file` in messages).

@@ -194,8 +194,7 @@ int run_job(const RunOptions& given_options) {
               << job.budget.evaluations << " evaluations each, " << evaluator.threads_used()
               << " thread(s)";
     if (dist) std::cerr << " x " << dist->ranks() << " MPI ranks";
-    const ResourceEstimate est = estimate_resources(job, pj.problem, job.threads);
-    std::cerr << "; at most " << human_bytes(est.peak_bytes) << " of memory (limit "
+    std::cerr << "; at most " << human_bytes(pj.resources.peak_bytes) << " of memory (limit "
               << job.limits.memory_mib << " MiB)\n";
   };
   // The memory cap at run time: checked after every batch; above it the run stops as after
@@ -222,8 +221,7 @@ int run_job(const RunOptions& given_options) {
   if (outcome.interrupted && memory_seen > 0.0) {
     std::cerr << "tuner: error: the run used " << human_bytes(memory_seen)
               << " of memory, above /limits/memory_mib = " << job.limits.memory_mib
-              << " MiB (the estimate was "
-              << human_bytes(estimate_resources(job, pj.problem, job.threads).peak_bytes)
+              << " MiB (the estimate was " << human_bytes(pj.resources.peak_bytes)
               << "); it stopped after its last batch, and the run folder keeps that checkpoint. "
                  "Raise /limits/memory_mib in "
               << (folder / "job.json").string() << " and resume with:\n  " << resume_hint << "\n";
@@ -235,10 +233,9 @@ int run_job(const RunOptions& given_options) {
     return 130;
   }
   const json& completed = outcome.completed;
-  outcome.summary["memory"] = {
-      {"estimated_peak_bytes", estimate_resources(job, pj.problem, job.threads).peak_bytes},
-      {"peak_resident_bytes", peak_resident_bytes()},
-      {"limit_bytes", memory_cap}};
+  outcome.summary["memory"] = {{"estimated_peak_bytes", pj.resources.peak_bytes},
+                               {"peak_resident_bytes", peak_resident_bytes()},
+                               {"limit_bytes", memory_cap}};
   if (opt.json_output) {
     std::cout << outcome.summary.dump(2) << "\n";
   } else {

@@ -14,6 +14,7 @@
 // and then only read).
 #pragma once
 
+#include <functional>
 #include <iosfwd>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
@@ -49,11 +50,18 @@ std::vector<JobIssue> validate(const nlohmann::json& job, const std::string& fil
 /// (with their pointer) throw JobError. Never lets a nlohmann exception escape.
 nlohmann::json parse_json_text(const std::string& text, const std::string& file = "");
 
-/// `tuner validate FILE...`: reads, parses and validates every file; prints one line
-/// "FILE: POINTER: MESSAGE" per problem to `err` (missing files and malformed JSON included;
-/// POINTER is "(document)" for problems of the whole file). Returns 0 when every file is
-/// valid, 2 otherwise.
-int validate_files(const std::vector<std::string>& files, std::ostream& err);
+/// The check of one file's text (`file` for messages): its issues (empty: valid); it may throw
+/// JobError for them instead.
+using FileCheck =
+    std::function<std::vector<JobIssue>(const std::string& text, const std::string& file)>;
+
+/// Reads every file (common::read_bounded_file) and checks it with `check` (empty: parse_json_text
+/// then validate()); prints one line "FILE: POINTER: MESSAGE" per problem to `err` (missing
+/// files and malformed JSON included; POINTER is "(document)" for problems of the whole file).
+/// Returns 0 when every file is valid, 2 otherwise. `tuner validate` passes the tuner's whole
+/// job check.
+int validate_files(const std::vector<std::string>& files, std::ostream& err,
+                   const FileCheck& check = {});
 
 /// The job JSON Schema text (draft 7), embedded at build time: `tuner schema` prints it.
 const std::string& schema_text();
