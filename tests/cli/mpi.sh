@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Whole-program tests of `mpirun -np N tuner run` (docs/mpi.md). Skipped (exit 77) when the
 # tuner was built without MPI or mpirun is missing.
-#  1. The same job and seed give identical results with 1 process (no mpirun), 2 ranks and
-#     4 ranks (oversubscribed), also with the RBF fitted for every evaluation (pairs handed
-#     out a whole candidate at a time).
+#  1. The same job and seed give identical results, pruning and work counters included, with
+#     1 process (no mpirun), 2, 3 and 4 ranks (oversubscribed), also with the RBF fitted for
+#     every evaluation (pairs handed out a whole candidate at a time).
 #  2. A worker rank killed mid-run: the job exits non-zero with a message naming the resume
 #     command; resuming (again on 2 ranks) finishes identical to the uninterrupted run.
 # "Identical" (same_results below): result.json compared as parsed JSON, exactly (numbers are
@@ -72,7 +72,13 @@ PY
 "$TUNER" run "$JOB" --threads 1 --out "$tmp/p1" --json > "$tmp/p1.json" 2> "$tmp/p1.log"
 ref=$(folder_of "$tmp/p1.json")
 python3 -c 'import json,sys; r=json.load(open(sys.argv[1])); assert r["provenance"]["processes"] == 1' "$ref/result.json"
-for np in 2 4; do
+# Both optimizers prune here, so equal work counters below mean the ranks pruned alike.
+python3 - "$ref/result.json" <<'PY'
+import json, sys
+for run in json.load(open(sys.argv[1]))["runs"]:
+    assert run["work"]["rollouts_abandoned"] > 0, (run["optimizer"], run["work"])
+PY
+for np in 2 3 4; do
   "${MPIRUN[@]}" -np $np "$TUNER" run "$JOB" --threads 1 --out "$tmp/np$np" --json \
     > "$tmp/np$np.json" 2> "$tmp/np$np.log" || { cat "$tmp/np$np.log"; exit 1; }
   grep -q "x $np MPI ranks" "$tmp/np$np.log"

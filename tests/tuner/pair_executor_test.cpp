@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cstring>
+#include <limits>
 #include <mutex>
 #include <thread>
 
@@ -35,7 +36,14 @@ class ReverseRemoteExecutor final : public PairExecutor {
   explicit ReverseRemoteExecutor(Evaluator* remote) : remote_(remote) {}
   void execute(Evaluator& /*local*/, const Eigen::MatrixXd& X, PreparedBatch& batch,
                std::span<RolloutResult> results) override {
-    PreparedBatch copy = remote_->prepare_batch(X, batch.run, batch.batch);
+    // The thresholds travel with the batch, as over MPI.
+    const Eigen::VectorXd thresholds = Eigen::Map<const Eigen::VectorXd>(
+        batch.thresholds.data(), static_cast<Eigen::Index>(batch.thresholds.size()));
+    PreparedBatch copy =
+        remote_->prepare_batch(X, batch.run, batch.batch, batch.prunes() ? &thresholds : nullptr);
+    // Ranges are whole units (whole candidates in a pruning batch), so the last may be short:
+    // ranges end at the batch end or at a multiple of the unit.
+    const int unit = batch.prunes() ? batch.scenarios : 1;
     std::mutex m;
     int end = copy.pairs(), step = 0;
     remote_->run_pairs(
@@ -43,13 +51,14 @@ class ReverseRemoteExecutor final : public PairExecutor {
         [&](int* k0, int* k1) {
           std::lock_guard<std::mutex> lock(m);
           if (end <= 0) return false;
-          const int size = 1 + step++ % 3;
+          const int size = (1 + step++ % 3) * unit;
           *k1 = end;
           *k0 = std::max(0, end - size);
           end = *k0;
           return true;
         },
         results);
+    batch.costs = copy.costs;
     ++batches;
   }
   int processes() const override { return 2; }
@@ -83,6 +92,48 @@ TEST(PairExecutor, RemoteReverseOrderGivesIdenticalCosts) {
   EXPECT_EQ(driven.processes(), 1);
   driven.evaluate(X, 3, 4, &got);
   for (Eigen::Index i = 0; i < got.size(); ++i) EXPECT_EQ(got(i), expected(i));
+}
+
+// Pruning through an executor (what MPI ranks do): the thresholds travel with the batch, the
+// process that runs a candidate prunes it as one process would, and the costs, the results of
+// every pair and the work counters are bit-identical to the local run, which prunes.
+TEST(PairExecutor, PruningOnAnotherEvaluatorGivesIdenticalCostsAndCounters) {
+  const TuningProblem problem = short_problem();
+  Evaluator local(problem, 2);
+  const Eigen::MatrixXd X = candidates(local, 7);
+  Eigen::VectorXd exact;
+  local.evaluate(X, 3, 4, &exact);
+  // Thresholds that prune some candidates and not others: below the median cost, one +inf.
+  std::vector<double> sorted(exact.data(), exact.data() + exact.size());
+  std::sort(sorted.begin(), sorted.end());
+  Eigen::VectorXd thresholds = Eigen::VectorXd::Constant(X.cols(), sorted[3]);
+  thresholds(1) = std::numeric_limits<double>::infinity();
+  Eigen::VectorXd expected, got;
+  local.evaluate(X, 3, 4, &expected, &thresholds);
+  const EvaluationStats want = local.last_batch_stats();
+  ASSERT_GT(want.rollouts_abandoned, 0) << "the thresholds must prune something";
+  for (Eigen::Index i = 0; i < X.cols(); ++i) {
+    if (exact(i) < thresholds(i))
+      EXPECT_EQ(expected(i), exact(i)) << "candidate " << i << " below its threshold";
+    else
+      EXPECT_GE(expected(i), thresholds(i)) << "candidate " << i;
+  }
+  for (const int threads : {1, 2}) {
+    Evaluator remote(problem, threads);
+    Evaluator driven(problem, 1);
+    auto exec = std::make_shared<ReverseRemoteExecutor>(&remote);
+    driven.set_pair_executor(exec);
+    driven.evaluate(X, 3, 4, &got, &thresholds);
+    EXPECT_EQ(exec->batches, 1);
+    for (Eigen::Index i = 0; i < got.size(); ++i)
+      EXPECT_EQ(got(i), expected(i)) << "candidate " << i << ", " << threads << " threads";
+    const EvaluationStats& have = driven.last_batch_stats();
+    EXPECT_EQ(have.rollouts, want.rollouts);
+    EXPECT_EQ(have.rollouts_abandoned, want.rollouts_abandoned);
+    EXPECT_EQ(have.rollouts_stopped_early, want.rollouts_stopped_early);
+    EXPECT_EQ(have.simulated_seconds, want.simulated_seconds);
+    EXPECT_EQ(have.simulated_seconds_saved, want.simulated_seconds_saved);
+  }
 }
 
 TEST(PairExecutor, EachPairIsTheIndependentRolloutWithTheBatchDraws) {

@@ -99,6 +99,10 @@ void Distributed::serve(tuner::Evaluator& evaluator) {
   tuner::mpi::serve(impl_->session, evaluator);
 }
 
+double Distributed::idle_fraction() const {
+  return impl_->executor ? impl_->executor->idle_fraction() : 0.0;
+}
+
 #else  // built without MPI
 
 struct Distributed::Impl {};
@@ -127,6 +131,9 @@ bool Distributed::handshake(std::exception_ptr failure, const std::string&, int)
 }
 void Distributed::attach(tuner::Evaluator&) {}
 void Distributed::serve(tuner::Evaluator&) {}
+double Distributed::idle_fraction() const {
+  return 0.0;
+}
 
 #endif
 

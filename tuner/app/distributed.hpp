@@ -32,6 +32,8 @@ class Distributed {
   void attach(tuner::Evaluator& evaluator);
   /// Ranks 1..: run rank 0's pairs until it is done.
   void serve(tuner::Evaluator& evaluator);
+  /// Rank 0, after attach(): tuner::mpi::RootExecutor::idle_fraction() (0 without MPI).
+  double idle_fraction() const;
   /// Rank 0: text written to stderr if the launcher terminates this process (SIGTERM, e.g.
   /// after another rank died), before exiting with status 143.
   void set_termination_message(const std::string& text);

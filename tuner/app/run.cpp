@@ -236,6 +236,8 @@ int run_job(const RunOptions& given_options) {
   outcome.summary["memory"] = {{"estimated_peak_bytes", pj.resources.peak_bytes},
                                {"peak_resident_bytes", peak_resident_bytes()},
                                {"limit_bytes", memory_cap}};
+  if (dist)  // how much of the ranks' time went unused (docs/mpi.md)
+    outcome.summary["mpi"] = {{"ranks", dist->ranks()}, {"idle_fraction", dist->idle_fraction()}};
   if (opt.json_output) {
     std::cout << outcome.summary.dump(2) << "\n";
   } else {

@@ -17,6 +17,10 @@
 namespace tuner::mpi {
 namespace {
 
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
 enum Tag : int { kBatch = 1, kWork = 2, kResult = 3, kStop = 4 };
 constexpr int kPrefetch = 2;  // work orders a worker holds: one running, one queued
 // How often rank 0 looks for results while its own rollouts run (Evaluator::run_pairs' poll).
@@ -243,6 +247,7 @@ struct RootExecutor::Impl {
   std::vector<int> worker_threads;  // index = rank (0 unused)
   std::int64_t sequence = 0;
   bool stopped = false;
+  double busy_s = 0.0, wall_s = 0.0;  // idle_fraction(): sum over ranks, sum over batches
 };
 
 RootExecutor::RootExecutor(const Session& session, const std::vector<RankInfo>& ranks)
@@ -267,6 +272,11 @@ int RootExecutor::processes() const {
   return impl_->session->size();
 }
 
+double RootExecutor::idle_fraction() const {
+  if (impl_->wall_s <= 0.0) return 0.0;
+  return std::max(0.0, 1.0 - impl_->busy_s / (impl_->session->size() * impl_->wall_s));
+}
+
 void RootExecutor::shutdown() {
   if (impl_->stopped) return;
   impl_->stopped = true;
@@ -278,6 +288,7 @@ void RootExecutor::shutdown() {
 void RootExecutor::execute(Evaluator& ev, const Eigen::MatrixXd& X, PreparedBatch& batch,
                            std::span<RolloutResult> results) {
   if (impl_->stopped) throw std::logic_error("RootExecutor: execute after shutdown");
+  const auto t_start = std::chrono::steady_clock::now();
   const int ranks = impl_->session->size();
   const std::int64_t seq = ++impl_->sequence;
   Writer header;
@@ -287,6 +298,10 @@ void RootExecutor::execute(Evaluator& ev, const Eigen::MatrixXd& X, PreparedBatc
   header.put(static_cast<std::int64_t>(X.rows()));
   header.put(static_cast<std::int64_t>(X.cols()));
   header.put_bytes(X.data(), sizeof(double) * static_cast<size_t>(X.size()));
+  // The pruning thresholds travel with the batch: a worker prunes its candidates exactly as
+  // this process would (0 values when the batch does not prune).
+  header.put(static_cast<std::int64_t>(batch.thresholds.size()));
+  header.put_bytes(batch.thresholds.data(), sizeof(double) * batch.thresholds.size());
   std::vector<MPI_Request> sends(static_cast<size_t>(ranks - 1));
   for (int w = 1; w < ranks; ++w)
     check(MPI_Isend(header.bytes().data(), static_cast<int>(header.bytes().size()), MPI_BYTE, w,
@@ -334,7 +349,11 @@ void RootExecutor::execute(Evaluator& ev, const Eigen::MatrixXd& X, PreparedBatc
       if (got_seq != seq || k0 < 0 || k1 > batch.pairs() || k0 > k1)
         throw std::runtime_error("MPI: rank " + std::to_string(st.MPI_SOURCE) +
                                  " answered an order it was not given (protocol mismatch)");
+      impl_->busy_s += rd.get<double>();  // the worker's time running this order
       for (std::int64_t k = k0; k < k1; ++k) results[static_cast<size_t>(k)] = get_result(&rd);
+      if (batch.prunes())  // the costs of the range's (whole) candidates
+        for (std::int64_t i = k0 / batch.scenarios; i < k1 / batch.scenarios; ++i)
+          batch.costs[static_cast<size_t>(i)] = rd.get<double>();
       --outstanding[static_cast<size_t>(st.MPI_SOURCE)];
       --in_flight;
       while (send_order(st.MPI_SOURCE)) {
@@ -362,9 +381,11 @@ void RootExecutor::execute(Evaluator& ev, const Eigen::MatrixXd& X, PreparedBatc
       failed.store(true);  // rank 0's threads take no more pairs
     }
   };
+  const auto t_own = std::chrono::steady_clock::now();
   ev.run_pairs(
       batch, [&](int* k0, int* k1) { return !failed.load() && counter.take(batch.unit, k0, k1); },
       results, poll);
+  impl_->busy_s += seconds_since(t_own);
   if (poll_error) std::rethrow_exception(poll_error);
 
   // Rank 0's pairs are done: wait for the workers' last results.
@@ -376,6 +397,7 @@ void RootExecutor::execute(Evaluator& ev, const Eigen::MatrixXd& X, PreparedBatc
       backoff.wait();
   }
   wait_polling(&sends);
+  impl_->wall_s += seconds_since(t_start);
 }
 
 void serve(const Session& session, Evaluator& ev) {
@@ -395,21 +417,31 @@ void serve(const Session& session, Evaluator& ev) {
         const auto rows = rd.get<std::int64_t>(), cols = rd.get<std::int64_t>();
         X.resize(rows, cols);
         rd.get_bytes(X.data(), sizeof(double) * static_cast<size_t>(X.size()));
-        batch = ev.prepare_batch(X, run, index);
+        const auto nt = rd.get<std::int64_t>();
+        if (nt != 0 && nt != cols) throw std::runtime_error("batch with a wrong threshold count");
+        Eigen::VectorXd thresholds(nt);
+        rd.get_bytes(thresholds.data(), sizeof(double) * static_cast<size_t>(nt));
+        batch = ev.prepare_batch(X, run, index, nt > 0 ? &thresholds : nullptr);
         results.assign(static_cast<size_t>(batch.pairs()), RolloutResult{});
       } else if (st.MPI_TAG == kWork) {
         const auto got_seq = rd.get<std::int64_t>();
         const auto k0 = rd.get<std::int64_t>(), k1 = rd.get<std::int64_t>();
-        if (got_seq != seq || k0 < 0 || k1 > batch.pairs() || k0 > k1)
+        if (got_seq != seq || k0 < 0 || k1 > batch.pairs() || k0 > k1 ||
+            (batch.prunes() && (k0 % batch.scenarios != 0 || k1 % batch.scenarios != 0)))
           throw std::runtime_error("work order for a batch this rank does not hold");
         RangeCounter counter(static_cast<int>(k0), static_cast<int>(k1));
+        const auto t0 = std::chrono::steady_clock::now();
         ev.run_pairs(
             batch, [&](int* a, int* b) { return counter.take(batch.unit, a, b); }, results);
         Writer w;
         w.put(seq);
         w.put(k0);
         w.put(k1);
+        w.put(seconds_since(t0));
         for (std::int64_t k = k0; k < k1; ++k) put_result(&w, results[static_cast<size_t>(k)]);
+        if (batch.prunes())
+          for (std::int64_t i = k0 / batch.scenarios; i < k1 / batch.scenarios; ++i)
+            w.put(batch.costs[static_cast<size_t>(i)]);
         check(MPI_Send(w.bytes().data(), static_cast<int>(w.bytes().size()), MPI_BYTE, 0, kResult,
                        MPI_COMM_WORLD),
               "Send result");

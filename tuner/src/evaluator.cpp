@@ -7,6 +7,7 @@
 #include <tbb/task_group.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <limits>
@@ -22,6 +23,11 @@ namespace tuner {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Scenario s's reference controller values (empty when the objective does not normalise).
+std::span<const double> reference_of(const std::vector<std::vector<double>>& values, size_t s) {
+  return values.empty() ? std::span<const double>() : std::span<const double>(values[s]);
+}
 
 }  // namespace
 
@@ -189,7 +195,8 @@ controllers::Params Evaluator::params_for(const Eigen::VectorXd& x) const {
 }
 
 PreparedBatch Evaluator::prepare_batch(const Eigen::MatrixXd& X, std::uint64_t run,
-                                       std::uint64_t batch) const {
+                                       std::uint64_t batch,
+                                       const Eigen::VectorXd* prune_above) const {
   const TuningProblem& pb = *problem_;
   if (X.rows() != static_cast<Eigen::Index>(tuned_index_.size()))
     throw std::invalid_argument("evaluate: expected candidates with " +
@@ -207,6 +214,17 @@ PreparedBatch Evaluator::prepare_batch(const Eigen::MatrixXd& X, std::uint64_t r
   if (pb.rbf_fit == RbfFitMode::kEveryEvaluation) {
     b.unit = b.scenarios;
     b.fitted = std::make_unique<std::once_flag[]>(static_cast<size_t>(b.candidates));
+  }
+  if (prune_above != nullptr && prune_above->size() != X.cols())
+    throw std::invalid_argument("evaluate: prune_above has " + std::to_string(prune_above->size()) +
+                                " values for " + std::to_string(X.cols()) + " candidates");
+  if (prune_above != nullptr && (prune_above->array() < kInf).any()) {
+    b.thresholds.assign(prune_above->data(), prune_above->data() + prune_above->size());
+    b.costs.assign(static_cast<size_t>(b.candidates), 0.0);
+    // Candidates two at a time (bounded_cost_pair(): each outcome as bounded_cost() alone),
+    // unless that would leave threads idle (fewer than two candidates per thread).
+    const int group = b.candidates >= 2 * threads_used_ * processes() ? 2 : 1;
+    b.unit = group * b.scenarios;
   }
   return b;
 }
@@ -254,7 +272,64 @@ void Evaluator::run_pairs(PreparedBatch& b, const std::function<bool(int*, int*)
                          &impl_->reference,      &problem_->simulation};
     };
     RolloutMonitor* m = polls ? &monitor : nullptr;
+    const std::function<void()> none;
+    // Candidates i0 <= i < i1 of a pruning batch, two at a time (the last one alone if odd).
+    auto bounded = [&](int i0, int i1) {
+      const int ns = b.scenarios;
+      const int period = std::max(1, rollout_samples(problem_->simulation) / kPrunePeriods);
+      thread_local std::vector<Trace> traces;  // reused: no allocation per candidate
+      thread_local std::array<std::vector<RolloutResult>, 2> results;
+      if (traces.size() < static_cast<size_t>(2 * ns)) traces.resize(static_cast<size_t>(2 * ns));
+      for (int first = i0; first < i1; first += 2) {
+        const int members = std::min(2, i1 - first);
+        std::vector<std::unique_ptr<RolloutRun>> runs;
+        std::vector<BoundedScenario> scenarios;  // candidate first + c: [c * ns, (c + 1) * ns)
+        for (int c = 0; c < members; ++c) {
+          const auto i = static_cast<size_t>(first + c);
+          if (b.fitted)
+            std::call_once(b.fitted[i], [&] { b.params[i] = fit_rbf(b.params[i], nullptr); });
+          for (int s = 0; s < ns; ++s) {
+            const auto u = static_cast<size_t>(s);
+            const plant::Model& truth = impl_->true_plants[u];
+            runs.push_back(std::make_unique<RolloutRun>(
+                truth, *controller_, b.params[i], b.draws[u], impl_->reference,
+                problem_->simulation, traces[static_cast<size_t>(c * ns + s)], false));
+            scenarios.push_back({runs.back().get(), &truth, reference_of(reference_values_, u)});
+          }
+        }
+        auto of = [&](int c) {
+          return std::span<const BoundedScenario>(scenarios).subspan(static_cast<size_t>(c * ns),
+                                                                     static_cast<size_t>(ns));
+        };
+        auto threshold = [&](int c) { return b.thresholds[static_cast<size_t>(first + c)]; };
+        const std::function<void()>& step = polls ? poll : none;
+        std::array<double, 2> cost{};
+        if (members == 2) {
+          const auto both = bounded_cost_pair(problem_->objective, problem_->simulation,
+                                              {BoundedCandidate{of(0), threshold(0), &results[0]},
+                                               BoundedCandidate{of(1), threshold(1), &results[1]}},
+                                              period, step);
+          cost = {both[0].cost, both[1].cost};
+        } else {
+          cost[0] = bounded_cost(problem_->objective, problem_->simulation, of(0), threshold(0),
+                                 period, &results[0], step)
+                        .cost;
+        }
+        for (int c = 0; c < members; ++c) {
+          const auto i = static_cast<size_t>(first + c);
+          b.costs[i] = cost[static_cast<size_t>(c)];
+          for (int s = 0; s < ns; ++s)
+            out[i * static_cast<size_t>(ns) + static_cast<size_t>(s)] =
+                std::move(results[static_cast<size_t>(c)][static_cast<size_t>(s)]);
+        }
+        if (polls) poll();
+      }
+    };
     while (take(&k0, &k1)) {
+      if (b.prunes()) {
+        bounded(k0 / b.scenarios, k1 / b.scenarios);
+        continue;
+      }
       // Two pairs at a time, advanced together (rollout_pair_prepared(): the same results as
       // one at a time); an odd one out alone.
       int k = k0;
@@ -311,13 +386,8 @@ void Evaluator::evaluate(const Eigen::MatrixXd& X, std::uint64_t run, std::uint6
   const int n = static_cast<int>(X.cols());
   const int ns = static_cast<int>(pb.scenarios.size());
   batch_stats_ = EvaluationStats{};
-  PreparedBatch prepared = prepare_batch(X, run, batch);
+  PreparedBatch prepared = prepare_batch(X, run, batch, prune_above);
   costs->resize(n);
-  auto reference_of = [&](int s) {
-    return reference_values_.empty()
-               ? std::span<const double>()
-               : std::span<const double>(reference_values_[static_cast<size_t>(s)]);
-  };
   // Work counters of this batch, summed in a fixed order; added to the totals at the end.
   EvaluationStats& st = batch_stats_;
   auto count = [&](const RolloutResult& r) {
@@ -329,73 +399,6 @@ void Evaluator::evaluate(const Eigen::MatrixXd& X, std::uint64_t run, std::uint6
       st.simulated_seconds_saved += std::max(0.0, pb.simulation.duration - r.stop_time);
     }
   };
-  if (prune_above != nullptr && prune_above->size() != n)
-    throw std::invalid_argument("evaluate: prune_above has " + std::to_string(prune_above->size()) +
-                                " values for " + std::to_string(n) + " candidates");
-  // Pruning runs in this process only, and not with a per-candidate RBF fit (the fit is part
-  // of the pair executors' work): under MPI or with rbf_fit every_evaluation every pair runs.
-  // The optimizer's result is the same either way.
-  if (prune_above != nullptr && (prune_above->array() < kInf).any() && processes() == 1 &&
-      pb.rbf_fit != RbfFitMode::kEveryEvaluation) {
-    // Candidates in parallel, each candidate's scenarios side by side (bounded_cost()). Each
-    // outcome depends on its own rollouts only: deterministic.
-    struct Outcome {
-      std::vector<RolloutResult> results;  // every scenario, run to its end or abandoned
-      double cost = 0.0;
-    };
-    std::vector<Outcome> out(static_cast<size_t>(n));
-    const int period = std::max(1, rollout_samples(pb.simulation) / kPrunePeriods);
-    // Candidates two at a time (bounded_cost_pair(): each outcome as bounded_cost() alone),
-    // unless that would leave threads idle (fewer than two candidates per thread).
-    const int group = n >= 2 * threads_used_ ? 2 : 1;
-    impl_->arena->execute([&] {
-      tbb::parallel_for(0, (n + group - 1) / group, [&](int g) {
-        const int first = group * g, members = std::min(group, n - first);
-        thread_local std::vector<Trace> traces;  // reused: no allocation per candidate
-        if (traces.size() < static_cast<size_t>(2 * ns)) traces.resize(static_cast<size_t>(2 * ns));
-        std::vector<std::unique_ptr<RolloutRun>> runs;
-        std::vector<BoundedScenario> scenarios;  // candidate first + c: [c * ns, (c + 1) * ns)
-        scenarios.reserve(static_cast<size_t>(2 * ns));
-        for (int c = 0; c < members; ++c) {
-          const auto i = static_cast<size_t>(first + c);
-          for (int s = 0; s < ns; ++s) {
-            const plant::Model& truth = impl_->true_plants[static_cast<size_t>(s)];
-            runs.push_back(std::make_unique<RolloutRun>(
-                truth, *controller_, prepared.params[i], prepared.draws[static_cast<size_t>(s)],
-                impl_->reference, pb.simulation, traces[static_cast<size_t>(c * ns + s)], false));
-            scenarios.push_back({runs.back().get(), &truth, reference_of(s)});
-          }
-        }
-        auto of = [&](int c) {
-          return std::span<const BoundedScenario>(scenarios).subspan(static_cast<size_t>(c * ns),
-                                                                     static_cast<size_t>(ns));
-        };
-        auto threshold = [&](int c) { return (*prune_above)(first + c); };
-        Outcome& o0 = out[static_cast<size_t>(first)];
-        if (members == 2) {
-          Outcome& o1 = out[static_cast<size_t>(first + 1)];
-          const auto both = bounded_cost_pair(pb.objective, pb.simulation,
-                                              {BoundedCandidate{of(0), threshold(0), &o0.results},
-                                               BoundedCandidate{of(1), threshold(1), &o1.results}},
-                                              period);
-          o0.cost = both[0].cost;
-          o1.cost = both[1].cost;
-        } else {
-          o0.cost =
-              bounded_cost(pb.objective, pb.simulation, of(0), threshold(0), period, &o0.results)
-                  .cost;
-        }
-      });
-    });
-    for (int i = 0; i < n; ++i) {
-      const Outcome& o = out[static_cast<size_t>(i)];
-      for (const RolloutResult& r : o.results) count(r);
-      ++st.candidates;  // every scenario started: rollouts_skipped stays 0
-      (*costs)(i) = o.cost;
-    }
-    add_stats(&stats_, batch_stats_);
-    return;
-  }
   std::vector<RolloutResult> results(static_cast<size_t>(prepared.pairs()));
   executor_->execute(*this, X, prepared, results);
   std::vector<double> per(static_cast<size_t>(ns));
@@ -403,11 +406,15 @@ void Evaluator::evaluate(const Eigen::MatrixXd& X, std::uint64_t run, std::uint6
     for (int s = 0; s < ns; ++s) {
       const RolloutResult& r = results[static_cast<size_t>(i * ns + s)];
       per[static_cast<size_t>(s)] =
-          scenario_cost(pb.objective, r, reference_of(s), pb.simulation.duration);
+          scenario_cost(pb.objective, r, reference_of(reference_values_, static_cast<size_t>(s)),
+                        pb.simulation.duration);
       count(r);
     }
-    (*costs)(i) = aggregate_costs(pb.objective, per);
-    ++st.candidates;
+    // A pruning batch's costs come from bounded_cost(): the aggregate of the same scenario
+    // costs, or the bound that pruned the candidate (its abandoned rollouts have no metrics).
+    (*costs)(i) = prepared.prunes() ? prepared.costs[static_cast<size_t>(i)]
+                                    : aggregate_costs(pb.objective, per);
+    ++st.candidates;  // every scenario started: rollouts_skipped stays 0
   }
   add_stats(&stats_, batch_stats_);
 }
@@ -457,10 +464,9 @@ std::vector<ScenarioScore> Evaluator::score_with(
   std::vector<double> costs;
   const size_t offset = validation ? pb.scenarios.size() : 0;
   for (size_t s = 0; s < out.size(); ++s) {
-    const std::span<const double> ref =
-        reference_values_.empty() ? std::span<const double>()
-                                  : std::span<const double>(reference_values_[offset + s]);
-    out[s].cost = scenario_cost(pb.objective, out[s].result, ref, pb.simulation.duration);
+    out[s].cost =
+        scenario_cost(pb.objective, out[s].result, reference_of(reference_values_, offset + s),
+                      pb.simulation.duration);
     costs.push_back(out[s].cost);
   }
   if (aggregate) *aggregate = aggregate_costs(pb.objective, costs);

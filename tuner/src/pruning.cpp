@@ -301,13 +301,14 @@ class BoundedCostRun {
 
 BoundedCost bounded_cost(const ObjectiveSpec& objective, const SimulationSettings& settings,
                          std::span<const BoundedScenario> scenarios, double threshold, int period,
-                         std::vector<RolloutResult>* results) {
+                         std::vector<RolloutResult>* results, const std::function<void()>& step) {
   BoundedCostRun c(objective, settings, scenarios, threshold, period, results);
   RolloutRun* run = nullptr;
   int upto = 0;
   while (c.next(&run, &upto)) {
     run->advance(upto);
     c.advanced();
+    if (step) step();
   }
   return c.result();
 }
@@ -315,7 +316,7 @@ BoundedCost bounded_cost(const ObjectiveSpec& objective, const SimulationSetting
 std::array<BoundedCost, 2> bounded_cost_pair(const ObjectiveSpec& objective,
                                              const SimulationSettings& settings,
                                              const std::array<BoundedCandidate, 2>& candidates,
-                                             int period) {
+                                             int period, const std::function<void()>& step) {
   BoundedCostRun c[2] = {{objective, settings, candidates[0].scenarios, candidates[0].threshold,
                           period, candidates[0].results},
                          {objective, settings, candidates[1].scenarios, candidates[1].threshold,
@@ -335,6 +336,7 @@ std::array<BoundedCost, 2> bounded_cost_pair(const ObjectiveSpec& objective,
       c[l].advanced();
       more[l] = c[l].next(&run[l], &upto[l]);
     }
+    if (step) step();
   }
   return {c[0].result(), c[1].result()};
 }

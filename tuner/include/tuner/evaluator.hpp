@@ -98,19 +98,27 @@ class PairExecutor;
 
 /// The (candidate, scenario) pairs of one batch, ready to run: pair k is candidate
 /// k / scenarios on scenario k % scenarios. Built by Evaluator::prepare_batch from (X, run,
-/// batch) alone, so any process holding the same problem builds the same batch.
+/// batch, thresholds) alone, so any process holding the same problem builds the same batch.
 struct PreparedBatch {
   std::uint64_t run = 0, batch = 0;
   int candidates = 0, scenarios = 0;
-  /// Pairs that belong together: a whole candidate (`scenarios` pairs) when the RBF is fitted
-  /// for every evaluation (the fit is shared by the candidate's pairs), else 2 (run_pairs runs
-  /// two rollouts at a time, side by side). Executors hand out pairs in multiples of it,
-  /// starting at multiples of it.
+  /// Pairs that belong together: whole candidates (a multiple of `scenarios` pairs) when the
+  /// batch prunes (a candidate's scenarios run side by side, bounded_cost()) or the RBF is
+  /// fitted for every evaluation (the fit is shared by the candidate's pairs), else 2
+  /// (run_pairs runs two rollouts at a time, side by side). Executors hand out pairs in
+  /// multiples of it, starting at multiples of it; ranges are then whole candidates.
   int unit = 2;
   std::vector<controllers::Params> params;   ///< per candidate (fitted on first use if fitting)
   std::vector<Scenario> draws;               ///< per scenario, with the draws of (run, batch)
   std::unique_ptr<std::once_flag[]> fitted;  ///< per candidate, when fitting every evaluation
+  /// Per candidate: its pruning threshold (tuner/pruning.hpp); empty when the batch does not
+  /// prune (no threshold given, or all +inf).
+  std::vector<double> thresholds;
+  /// Per candidate, when the batch prunes: the cost bounded_cost() found (the exact cost, or
+  /// the lower bound >= its threshold that pruned it), written by run_pairs with the results.
+  std::vector<double> costs;
   int pairs() const { return candidates * scenarios; }
+  bool prunes() const { return !thresholds.empty(); }
 };
 
 class Evaluator {
@@ -137,22 +145,27 @@ class Evaluator {
 
   /// Costs (size n) of the candidates in the columns of X (d x n) on the tuning scenarios.
   /// `run` and `batch` key the scenario draws (common random numbers within a batch).
-  /// prune_above (size n, optional; Optimizer::prune_thresholds()): candidate i is evaluated
-  /// scenario after scenario and abandoned as soon as its cost is known to be >= prune_above(i)
+  /// prune_above (size n, optional; Optimizer::prune_thresholds()): candidate i's scenarios run
+  /// side by side and it is abandoned as soon as its cost is known to be >= prune_above(i)
   /// (tuner/pruning.hpp); its reported cost is then that lower bound (>= the threshold), every
-  /// other cost is exactly the unpruned one. Null or all +inf: no pruning, and every
-  /// (candidate, scenario) pair runs in parallel.
+  /// other cost is exactly the unpruned one. Candidates run in parallel on whatever the
+  /// executor offers (threads, MPI ranks), with the same decisions, costs and work counters.
+  /// Null or all +inf: no pruning, and every (candidate, scenario) pair runs in parallel.
   void evaluate(const Eigen::MatrixXd& X, std::uint64_t run, std::uint64_t batch,
                 Eigen::VectorXd* costs, const Eigen::VectorXd* prune_above = nullptr);
 
   /// The pairs of the batch (X: d x n candidates in columns) with the draws of (run, batch).
-  /// Throws std::invalid_argument if X has the wrong number of rows.
-  PreparedBatch prepare_batch(const Eigen::MatrixXd& X, std::uint64_t run,
-                              std::uint64_t batch) const;
+  /// prune_above (size n, optional): evaluate()'s pruning thresholds; the batch prunes when one
+  /// of them is finite. Throws std::invalid_argument if X has the wrong number of rows or
+  /// prune_above the wrong size.
+  PreparedBatch prepare_batch(const Eigen::MatrixXd& X, std::uint64_t run, std::uint64_t batch,
+                              const Eigen::VectorXd* prune_above = nullptr) const;
   /// Runs pairs of `batch` with this Evaluator's threads: each thread calls take(&k0, &k1)
   /// until it returns false and runs pairs k0 <= k < k1 into out[k] (out.size() =
   /// batch.pairs()). `take` is called concurrently and must be thread-safe; the ranges it hands
-  /// out must be disjoint. Called by executors, from one thread at a time.
+  /// out must be disjoint. Called by executors, from one thread at a time. In a pruning batch
+  /// the ranges are whole candidates (batch.unit); each candidate runs under bounded_cost()
+  /// with its threshold and its cost goes to batch.costs.
   /// poll (optional): called by the calling thread alone, which is one of the threads that run
   /// pairs: after each of its pairs (or two pairs run side by side) and every kPollSamples
   /// recorded samples inside its

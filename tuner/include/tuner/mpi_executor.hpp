@@ -88,6 +88,11 @@ class RootExecutor final : public PairExecutor {
   void execute(Evaluator& evaluator, const Eigen::MatrixXd& X, PreparedBatch& batch,
                std::span<RolloutResult> results) override;
   int processes() const override;
+  /// Share of the ranks' time in execute() that no rank spent running pairs, over every batch
+  /// so far: 1 - sum_r busy_r / (ranks x sum of batch wall times), where busy_r is the time
+  /// rank r spent inside Evaluator::run_pairs (a worker reports it with each result). 0 before
+  /// the first batch. The end-of-batch tail and the message latency are what it measures.
+  double idle_fraction() const;
   /// Tells every worker to return from serve(). Idempotent; no execute() afterwards.
   void shutdown();
 

@@ -25,6 +25,7 @@
 #pragma once
 
 #include <array>
+#include <functional>
 #include <span>
 #include <vector>
 
@@ -117,9 +118,12 @@ struct BoundedCost {
 /// spends the simulated time there. With an infinite threshold every rollout runs to its end in
 /// one piece. A pure function of the candidate's own rollouts (deterministic); results[s]
 /// receives each scenario's RolloutResult (abandoned ones included, with NaN metrics).
+/// step (optional): called after every advance of a period (for a caller with other work on
+/// this thread, such as the MPI executor's message handling); it cannot change a result.
 BoundedCost bounded_cost(const ObjectiveSpec& objective, const SimulationSettings& settings,
                          std::span<const BoundedScenario> scenarios, double threshold, int period,
-                         std::vector<RolloutResult>* results);
+                         std::vector<RolloutResult>* results,
+                         const std::function<void()>& step = {});
 
 /// One candidate of bounded_cost_pair(): bounded_cost()'s arguments for it.
 struct BoundedCandidate {
@@ -131,10 +135,11 @@ struct BoundedCandidate {
 /// bounded_cost() of two candidates (distinct rollouts) at once: each result, and each
 /// candidate's order of work, is exactly what bounded_cost() gives it alone. Each step advances
 /// one rollout of each candidate (the one its own order asks for) side by side with
-/// advance_pair(), which evaluates both plants' dynamics in SIMD lanes.
+/// advance_pair(), which evaluates both plants' dynamics in SIMD lanes. step: as for
+/// bounded_cost(), after every step.
 std::array<BoundedCost, 2> bounded_cost_pair(const ObjectiveSpec& objective,
                                              const SimulationSettings& settings,
                                              const std::array<BoundedCandidate, 2>& candidates,
-                                             int period);
+                                             int period, const std::function<void()>& step = {});
 
 }  // namespace tuner
