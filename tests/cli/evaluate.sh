@@ -39,6 +39,33 @@ assert '"k_arm" is missing' in out[3]["error"], out[3]
 assert out[4]["error"].startswith("malformed JSON"), out[4]
 print("evaluate: the run's best gains give its costs and metrics exactly; 4 bad lines answered")
 PY
+# Batches: candidates that arrive together are scored together, in parallel, with exactly the
+# answers of one at a time; an interactive client gets each answer before it sends the next.
+python3 - "$folder/result.json" > "$tmp/many.jsonl" <<'PY'
+import json, sys
+best = json.load(open(sys.argv[1]))["runs"][0]["best_tuned"]
+for f in (1.0, 0.9, 1.1, 0.95, 1.05, 0.8, 1.2):
+    print(json.dumps(dict(best, k_arm=best["k_arm"] * f)))
+print(json.dumps(dict(best, alpha=2.0)))
+PY
+"$TUNER" evaluate "$JOB" --seed 3 --held-out --threads 2 < "$tmp/many.jsonl" > "$tmp/batch.jsonl" 2> "$tmp/batch.err"
+"$TUNER" evaluate "$JOB" --seed 3 --held-out --threads 1 --batch 1 < "$tmp/many.jsonl" > "$tmp/single.jsonl" 2> "$tmp/single.err"
+grep -q "7 candidates scored in 1 batches" "$tmp/batch.err" || { cat "$tmp/batch.err"; exit 1; }
+grep -q "7 candidates scored in 7 batches" "$tmp/single.err" || { cat "$tmp/single.err"; exit 1; }
+cmp "$tmp/batch.jsonl" "$tmp/single.jsonl"
+python3 - "$TUNER" "$JOB" "$tmp/many.jsonl" <<'PY'
+import json, subprocess, sys
+p = subprocess.Popen([sys.argv[1], "evaluate", sys.argv[2], "--seed", "3"], stdin=subprocess.PIPE,
+                     stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+lines = open(sys.argv[3]).read().splitlines()[:3]
+for i, line in enumerate(lines):
+    p.stdin.write(line + "\n"); p.stdin.flush()
+    answer = json.loads(p.stdout.readline())  # arrives while stdin is still open
+    assert answer["line"] == i + 1 and "cost" in answer, answer
+p.stdin.close()
+assert p.wait() == 0
+PY
+echo "evaluate: 7 candidates piped together are one parallel batch, identical to one at a time; interactive answers arrive at once"
 echo '{"optimizers": [{"type": "pso", "population": 1}]}' > "$tmp/bad.json"
 set +e
 "$TUNER" evaluate "$tmp/bad.json" < /dev/null > /dev/null 2> "$tmp/bad.err"

@@ -73,12 +73,15 @@ struct EvaluateOptions {
   std::optional<std::uint64_t> seed;  ///< draws of this seed's final scoring (default: first)
   std::optional<int> threads;
   bool held_out = false;  ///< also score the held-out scenarios
+  int batch = 256;        ///< most candidates scored together (those already on stdin)
 };
 /// `tuner evaluate JOB`: reads candidates (JSON objects by tuned-parameter name, one per line)
 /// on stdin and writes one JSON line per candidate: {line, cost, scenarios: [{scenario, cost,
 /// completed, stop_reason, metrics}], held_out_cost, held_out} or {line, error}. The draws are
 /// those of the final scoring of the run with the seed, so a run's best gains get its
-/// tuning_cost exactly. Exit 0 (a bad line is an error line), 2 for a bad job.
+/// tuning_cost exactly. Lines that have arrived together (up to `batch`) are scored together,
+/// every (candidate, scenario) pair in parallel; a line is answered without waiting for more.
+/// Exit 0 (a bad line is an error line), 2 for a bad job.
 int run_evaluate(const EvaluateOptions& options);
 
 /// A ROS 2 node name from a job name: characters outside [A-Za-z0-9_] become '_', and a

@@ -1,8 +1,14 @@
 // `tuner evaluate JOB`: the job's objective as a service for outside optimizers (Optuna,
 // scripts): candidate parameter sets in, costs out, one JSON line each (docs/optimizers.md
 // "Outside optimizers").
+#include <poll.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 #include <iostream>
 #include <string>
+#include <vector>
 
 #include "campaign_runner.hpp"
 #include "cli_common.hpp"
@@ -56,6 +62,67 @@ Eigen::VectorXd candidate(const json& j, const tuner::Evaluator& ev) {
   return x;
 }
 
+// Lines of standard input in batches: next() waits for one complete line (or the end of the
+// input), then takes every further complete line that has already arrived, up to `max`, without
+// waiting for more. So a client that sends one candidate and waits for its answer gets it at
+// once, and lines piped in together are evaluated together. Reads the descriptor itself: a
+// stdio buffer would hide lines from poll().
+class LineBatches {
+ public:
+  explicit LineBatches(size_t max) : max_(max) {}
+  bool next(std::vector<std::string>* lines) {
+    lines->clear();
+    while (lines->size() < max_) {
+      if (take(lines)) continue;
+      if (eof_) break;
+      if (!lines->empty() && !readable_now()) break;  // no more now: evaluate what is here
+      fill();                                         // blocks only when the batch is still empty
+    }
+    if (eof_ && lines->size() < max_ && !buffer_.empty()) {  // a last line without a newline
+      lines->push_back(buffer_);
+      buffer_.clear();
+    }
+    return !lines->empty();
+  }
+
+ private:
+  bool take(std::vector<std::string>* lines) {
+    const size_t nl = buffer_.find('\n', scanned_);
+    if (nl == std::string::npos) {
+      scanned_ = buffer_.size();
+      return false;
+    }
+    lines->push_back(buffer_.substr(0, nl));
+    buffer_.erase(0, nl + 1);
+    scanned_ = 0;
+    return true;
+  }
+  static bool readable_now() {
+    pollfd p{STDIN_FILENO, POLLIN, 0};
+    return ::poll(&p, 1, 0) > 0;
+  }
+  void fill() {
+    char chunk[65536];
+    for (;;) {
+      const ssize_t n = ::read(STDIN_FILENO, chunk, sizeof chunk);
+      if (n > 0) {
+        buffer_.append(chunk, static_cast<size_t>(n));
+        return;
+      }
+      if (n == 0) {
+        eof_ = true;
+        return;
+      }
+      if (errno != EINTR)
+        throw std::runtime_error(std::string("reading standard input: ") + std::strerror(errno));
+    }
+  }
+  size_t max_;
+  std::string buffer_;
+  size_t scanned_ = 0;
+  bool eof_ = false;
+};
+
 }  // namespace
 
 int run_evaluate(const EvaluateOptions& o) {
@@ -73,34 +140,54 @@ int run_evaluate(const EvaluateOptions& o) {
   for (const auto& n : ev.tuned_names()) std::cerr << " " << n;
   std::cerr << "; draws of the final scoring of seed " << run
             << "; one JSON object per line on stdin\n";
-  std::string line;
-  long n = 0;
-  while (std::getline(std::cin, line)) {
-    ++n;
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    json out = {{"line", n}};
-    try {
-      const json given = json::parse(line);
-      const Eigen::VectorXd x = candidate(given, ev);
-      const controllers::Params params = ev.params_for(x);
-      double cost = 0.0;
-      out["cost"] = 0.0;
-      out["scenarios"] =
-          scores_json(ev.score(params, pj.problem.scenarios, run, tuner::kFinalScoreBatch, &cost));
-      out["cost"] = cost;
-      if (o.held_out && !pj.problem.validation.empty()) {
-        double held = 0.0;
-        out["held_out"] = scores_json(
-            ev.score(params, pj.problem.validation, run, tuner::kFinalScoreBatch, &held));
-        out["held_out_cost"] = held;
+  // Candidates that arrive together are scored together: every (candidate, scenario) pair in
+  // parallel (Evaluator::score_many, each result exactly score()'s); answers keep the order.
+  LineBatches input(static_cast<size_t>(o.batch));
+  std::vector<std::string> lines;
+  long n = 0, batches = 0, scored = 0;
+  while (input.next(&lines)) {
+    std::vector<json> out(lines.size());
+    std::vector<controllers::Params> params;
+    std::vector<size_t> which;  // line of each parameter set
+    for (size_t l = 0; l < lines.size(); ++l) {
+      out[l] = {{"line", ++n}};
+      if (lines[l].find_first_not_of(" \t\r") == std::string::npos) continue;
+      try {
+        params.push_back(ev.params_for(candidate(json::parse(lines[l]), ev)));
+        which.push_back(l);
+      } catch (const json::parse_error& e) {
+        out[l]["error"] = std::string("malformed JSON: ") + e.what();
+      } catch (const std::invalid_argument& e) {
+        out[l]["error"] = e.what();
       }
-    } catch (const json::parse_error& e) {
-      out = {{"line", n}, {"error", std::string("malformed JSON: ") + e.what()}};
-    } catch (const std::invalid_argument& e) {
-      out = {{"line", n}, {"error", e.what()}};
     }
-    std::cout << out.dump(-1, ' ', false, json::error_handler_t::replace) << "\n" << std::flush;
+    if (!params.empty()) {
+      ++batches;
+      scored += static_cast<long>(params.size());
+      std::vector<double> costs, held;
+      const auto tuning =
+          ev.score_many(params, pj.problem.scenarios, run, tuner::kFinalScoreBatch, &costs);
+      std::vector<std::vector<tuner::ScenarioScore>> held_out;
+      if (o.held_out && !pj.problem.validation.empty())
+        held_out =
+            ev.score_many(params, pj.problem.validation, run, tuner::kFinalScoreBatch, &held);
+      for (size_t c = 0; c < params.size(); ++c) {
+        json& j = out[which[c]];
+        j["cost"] = costs[c];
+        j["scenarios"] = scores_json(tuning[c]);
+        if (!held_out.empty()) {
+          j["held_out"] = scores_json(held_out[c]);
+          j["held_out_cost"] = held[c];
+        }
+      }
+    }
+    for (size_t l = 0; l < lines.size(); ++l) {
+      if (lines[l].find_first_not_of(" \t\r") == std::string::npos) continue;
+      std::cout << out[l].dump(-1, ' ', false, json::error_handler_t::replace) << "\n";
+    }
+    std::cout << std::flush;
   }
+  std::cerr << "tuner evaluate: " << scored << " candidates scored in " << batches << " batches\n";
   return 0;
 }
 

@@ -129,6 +129,12 @@ int main(int argc, char** argv) {
   eval_cmd->add_option("--threads", eo.threads, "Worker threads (0 = all cores)")
       ->check(CLI::NonNegativeNumber);
   eval_cmd->add_flag("--held-out", eo.held_out, "Also score the held-out scenarios");
+  eval_cmd
+      ->add_option("--batch", eo.batch,
+                   "At most this many candidates that arrived together are scored together, "
+                   "in parallel")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
 
   tuner_cli::VerifyOptions vo;
   std::string verify_precision = "double";

@@ -423,7 +423,19 @@ std::vector<ScenarioScore> Evaluator::score(
     const controllers::Params& params, const std::vector<Scenario>& scenarios, std::uint64_t run,
     std::uint64_t batch, double* aggregate,
     std::vector<std::vector<ChannelDiagnostics>>* channels) {
-  return score_with(*controller_, params, scenarios, run, batch, aggregate, channels);
+  std::vector<double> aggregates;
+  std::vector<std::vector<std::vector<ChannelDiagnostics>>> per;
+  auto out = score_with(*controller_, std::span<const controllers::Params>(&params, 1), scenarios,
+                        run, batch, &aggregates, channels ? &per : nullptr);
+  if (aggregate) *aggregate = aggregates.front();
+  if (channels) *channels = std::move(per.front());
+  return std::move(out.front());
+}
+
+std::vector<std::vector<ScenarioScore>> Evaluator::score_many(
+    const std::vector<controllers::Params>& params, const std::vector<Scenario>& scenarios,
+    std::uint64_t run, std::uint64_t batch, std::vector<double>* aggregates) {
+  return score_with(*controller_, params, scenarios, run, batch, aggregates, nullptr);
 }
 
 std::vector<ScenarioScore> Evaluator::score_reference(const std::vector<Scenario>& scenarios,
@@ -431,45 +443,59 @@ std::vector<ScenarioScore> Evaluator::score_reference(const std::vector<Scenario
                                                       double* aggregate) {
   if (!impl_->reference_controller)
     throw std::logic_error("score_reference: the objective does not normalise (no reference)");
-  return score_with(*impl_->reference_controller, impl_->reference_controller->default_params(),
-                    scenarios, run, batch, aggregate, nullptr);
+  const controllers::Params defaults = impl_->reference_controller->default_params();
+  std::vector<double> aggregates;
+  auto out =
+      score_with(*impl_->reference_controller, std::span<const controllers::Params>(&defaults, 1),
+                 scenarios, run, batch, &aggregates, nullptr);
+  if (aggregate) *aggregate = aggregates.front();
+  return std::move(out.front());
 }
 
-std::vector<ScenarioScore> Evaluator::score_with(
-    const controllers::Controller& controller, const controllers::Params& params,
+std::vector<std::vector<ScenarioScore>> Evaluator::score_with(
+    const controllers::Controller& controller, std::span<const controllers::Params> params,
     const std::vector<Scenario>& scenarios, std::uint64_t run, std::uint64_t batch,
-    double* aggregate, std::vector<std::vector<ChannelDiagnostics>>* channels) {
+    std::vector<double>* aggregates,
+    std::vector<std::vector<std::vector<ChannelDiagnostics>>>* channels) {
   const TuningProblem& pb = *problem_;
   const bool validation = &scenarios == &pb.validation;
   const auto& plants = validation ? impl_->validation_plants : impl_->true_plants;
   if (&scenarios != &pb.validation && &scenarios != &pb.scenarios)
     throw std::invalid_argument("score: pass problem().scenarios or problem().validation");
-  std::vector<ScenarioScore> out(scenarios.size());
-  if (channels) channels->assign(scenarios.size(), {});
+  const size_t ns = scenarios.size(), np = params.size();
+  std::vector<std::vector<ScenarioScore>> out(np, std::vector<ScenarioScore>(ns));
+  if (channels) channels->assign(np, std::vector<std::vector<ChannelDiagnostics>>(ns));
+  std::vector<Scenario> draws;
+  for (size_t u = 0; u < ns; ++u)
+    draws.push_back(scenario_with_draws(scenarios[u], pb.job_seed, run, batch, u));
   impl_->arena->execute([&] {
-    tbb::parallel_for(0, static_cast<int>(scenarios.size()), [&](int s) {
-      const auto u = static_cast<size_t>(s);
-      const Scenario d = scenario_with_draws(scenarios[u], pb.job_seed, run, batch, u);
-      ScenarioScore& sc = out[u];
+    tbb::parallel_for(0, static_cast<int>(np * ns), [&](int k) {
+      const size_t i = static_cast<size_t>(k) / std::max<size_t>(ns, 1),
+                   u = static_cast<size_t>(k) % std::max<size_t>(ns, 1);
+      ScenarioScore& sc = out[i][u];
       sc.scenario = scenarios[u].name;
       // What rollout_prepared() does without a caller trace, keeping the per-thread metric rows
       // long enough to read the actuator figures off them.
       thread_local Trace rows;
-      RolloutRun r(plants[u], controller, params, d, impl_->reference, pb.simulation, rows, false);
+      RolloutRun r(plants[u], controller, params[i], draws[u], impl_->reference, pb.simulation,
+                   rows, false);
       r.advance(rollout_samples(pb.simulation));
       sc.result = r.finish();
-      if (channels) (*channels)[u] = channel_diagnostics(rows, plants[u]);
+      if (channels) (*channels)[i][u] = channel_diagnostics(rows, plants[u]);
     });
   });
-  std::vector<double> costs;
   const size_t offset = validation ? pb.scenarios.size() : 0;
-  for (size_t s = 0; s < out.size(); ++s) {
-    out[s].cost =
-        scenario_cost(pb.objective, out[s].result, reference_of(reference_values_, offset + s),
-                      pb.simulation.duration);
-    costs.push_back(out[s].cost);
+  if (aggregates) aggregates->clear();
+  for (auto& scores : out) {
+    std::vector<double> costs;
+    for (size_t s = 0; s < ns; ++s) {
+      scores[s].cost =
+          scenario_cost(pb.objective, scores[s].result, reference_of(reference_values_, offset + s),
+                        pb.simulation.duration);
+      costs.push_back(scores[s].cost);
+    }
+    if (aggregates) aggregates->push_back(aggregate_costs(pb.objective, costs));
   }
-  if (aggregate) *aggregate = aggregate_costs(pb.objective, costs);
   return out;
 }
 

@@ -189,6 +189,12 @@ class Evaluator {
       const controllers::Params& params, const std::vector<Scenario>& scenarios, std::uint64_t run,
       std::uint64_t batch, double* aggregate,
       std::vector<std::vector<ChannelDiagnostics>>* channels = nullptr);
+  /// score() of several parameter sets at once (every (parameter set, scenario) pair in
+  /// parallel); result i and aggregates[i] (optional) are exactly score(params[i], ...)'s.
+  std::vector<std::vector<ScenarioScore>> score_many(const std::vector<controllers::Params>& params,
+                                                     const std::vector<Scenario>& scenarios,
+                                                     std::uint64_t run, std::uint64_t batch,
+                                                     std::vector<double>* aggregates);
   /// The same for the reference controller with its default gains (costs under this objective,
   /// normalised by its own values from the normalisation draws, so 1 per excited term when the
   /// draws are the same). Throws std::logic_error when the objective does not normalise.
@@ -215,11 +221,13 @@ class Evaluator {
 
  private:
   struct Impl;
-  std::vector<ScenarioScore> score_with(const controllers::Controller& controller,
-                                        const controllers::Params& params,
-                                        const std::vector<Scenario>& scenarios, std::uint64_t run,
-                                        std::uint64_t batch, double* aggregate,
-                                        std::vector<std::vector<ChannelDiagnostics>>* channels);
+  // Every (parameter set, scenario) pair of params x scenarios in parallel; channels (optional)
+  // per parameter set and scenario.
+  std::vector<std::vector<ScenarioScore>> score_with(
+      const controllers::Controller& controller, std::span<const controllers::Params> params,
+      const std::vector<Scenario>& scenarios, std::uint64_t run, std::uint64_t batch,
+      std::vector<double>* aggregates,
+      std::vector<std::vector<std::vector<ChannelDiagnostics>>>* channels);
   const TuningProblem* problem_;
   std::unique_ptr<controllers::Controller> controller_;
   Bounds bounds_;
