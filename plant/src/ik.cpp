@@ -2,6 +2,8 @@
 
 #include <Eigen/SVD>
 #include <cmath>
+#include <cstdio>
+#include <limits>
 #include <stdexcept>
 
 #include "plant/kinematics.hpp"
@@ -20,7 +22,8 @@ bool IkOptions::IsValid(std::string* why) const {
   if (!(singular_threshold > 0))
     return fail("singular_threshold: must be > 0, got " + std::to_string(singular_threshold));
   if (!(max_step > 0)) return fail("max_step: must be > 0, got " + std::to_string(max_step));
-  if (!axes[0] && !axes[1] && !axes[2])
+  if (restarts < 0) return fail("restarts: must be >= 0, got " + std::to_string(restarts));
+  if (axes && !(*axes)[0] && !(*axes)[1] && !(*axes)[2])
     return fail("axes: at least one task axis must be selected");
   return true;
 }
@@ -43,80 +46,141 @@ double arm_reach(const Model& model) {
   return r;
 }
 
+std::array<bool, 3> arm_task_axes(const Model& model) {
+  for (int i = 0; i < model.num_links(); ++i)
+    if (std::abs(std::sin(model.link(i).alpha)) > 1e-12) return {true, true, true};
+  return {true, true, false};
+}
+
+namespace {
+
+std::string sci(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3e", v);
+  return buf;
+}
+
+// One Levenberg-Marquardt descent from `q` (see the header comment). Returns the status of
+// this start: converged, a local minimum above the tolerance (unreachable), or out of
+// iterations.
+IkStatus descend(const Model& model, const Eigen::Vector3d& target, const std::array<int, 3>& rows,
+                 int m, const IkOptions& opt, Eigen::VectorXd* q, double* residual,
+                 int* iterations) {
+  const int n = model.num_links();
+  auto error = [&](const Eigen::VectorXd& x, Eigen::VectorXd& e) {
+    const Eigen::Vector3d p = end_effector_pose_arm(model, x).translation();
+    e.resize(m);
+    for (int k = 0; k < m; ++k)
+      e(k) = target(rows[static_cast<size_t>(k)]) - p(rows[static_cast<size_t>(k)]);
+  };
+  Eigen::VectorXd e, e_trial;
+  error(*q, e);
+  *residual = e.norm();
+  double lambda = -1.0;  // set from the first Jacobian
+  Eigen::MatrixXd J(m, n);
+  for (int it = 0; it < opt.max_iterations; ++it) {
+    if (*residual <= opt.tolerance) return IkStatus::kConverged;
+    const Eigen::MatrixXd J6 = arm_jacobian(model, *q);
+    for (int k = 0; k < m; ++k) J.row(k) = J6.row(rows[static_cast<size_t>(k)]);
+    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(J, Eigen::ComputeThinU | Eigen::ComputeThinV);
+    const Eigen::VectorXd sv = svd.singularValues();
+    const double smax = sv.size() > 0 ? sv(0) : 0.0;
+    const double smin = sv.size() > 0 ? sv(sv.size() - 1) : 0.0;
+    if (lambda < 0) lambda = smin < opt.singular_threshold ? opt.damping * opt.damping : 0.0;
+    const Eigen::VectorXd Ue = svd.matrixU().transpose() * e;
+    // Steps with growing damping until one lowers the residual, or none can.
+    for (;;) {
+      Eigen::VectorXd s_inv(sv.size());
+      for (Eigen::Index k = 0; k < sv.size(); ++k)  // directions J cannot move along: none
+        s_inv(k) = sv(k) > 1e-14 * smax ? sv(k) / (sv(k) * sv(k) + lambda) : 0.0;
+      Eigen::VectorXd dq = svd.matrixV() * (s_inv.asDiagonal() * Ue);
+      const double step = dq.cwiseAbs().maxCoeff();
+      if (step > opt.max_step) dq *= opt.max_step / step;
+      const Eigen::VectorXd trial = *q + dq;
+      error(trial, e_trial);
+      const double r = e_trial.norm();
+      if (r < *residual) {
+        *q = trial;
+        e = e_trial;
+        *residual = r;
+        lambda = lambda < 1e-30 ? 0.0 : lambda / 10.0;
+        break;
+      }
+      // Not lower: damp harder. Once the step is below rounding of q, or the damping dwarfs
+      // the Jacobian, no step lowers it: a local minimum of the distance.
+      if (step <= 1e-15 * (1.0 + q->cwiseAbs().maxCoeff()) ||
+          lambda > 1e12 * (smax * smax + 1e-300))
+        return *residual <= opt.tolerance ? IkStatus::kConverged : IkStatus::kUnreachable;
+      lambda = lambda == 0.0 ? 1e-12 * (smax * smax + 1e-300) : lambda * 10.0;
+    }
+    *iterations += 1;
+  }
+  return *residual <= opt.tolerance ? IkStatus::kConverged : IkStatus::kMaxIterations;
+}
+
+}  // namespace
+
 IkResult solve_ik(const Model& model, const Eigen::Vector3d& target,
                   const Eigen::VectorXd& q_initial, const IkOptions& opt) {
   const int n = model.num_links();
   check_size("solve_ik: q_initial", q_initial.size(), n);
   std::string why;
   if (!opt.IsValid(&why)) throw std::invalid_argument("solve_ik: " + why);
+  const std::array<bool, 3> axes = opt.axes ? *opt.axes : arm_task_axes(model);
   std::array<int, 3> rows{};
   int m = 0;
   for (int k = 0; k < 3; ++k)
-    if (opt.axes[k]) rows[m++] = k;
+    if (axes[static_cast<size_t>(k)]) rows[static_cast<size_t>(m++)] = k;
 
   IkResult res;
   res.q = q_initial;
-  auto residual = [&](const Eigen::VectorXd& q, Eigen::VectorXd& e) {
-    const Eigen::Vector3d p = end_effector_pose_arm(model, q).translation();
-    e.resize(m);
-    for (int k = 0; k < m; ++k) e(k) = target(rows[k]) - p(rows[k]);
-  };
-  Eigen::VectorXd e;
-  residual(res.q, e);
-  res.residual = e.norm();
+  {
+    const Eigen::Vector3d p = end_effector_pose_arm(model, q_initial).translation();
+    double r2 = 0.0;
+    for (int k = 0; k < m; ++k)
+      r2 += std::pow(target(rows[static_cast<size_t>(k)]) - p(rows[static_cast<size_t>(k)]), 2);
+    res.residual = std::sqrt(r2);
+  }
   if (target.norm() > arm_reach(model) + 1e-12) {
     res.status = IkStatus::kUnreachable;
-    res.message = "target is " + std::to_string(target.norm()) +
-                  " m from the arm base, beyond its reach of " + std::to_string(arm_reach(model)) +
-                  " m";
+    res.message = "target is " + sci(target.norm()) + " m from the arm base, beyond its reach of " +
+                  sci(arm_reach(model)) + " m";
     return res;
   }
-  double best = res.residual;
-  int since_improvement = 0;
-  for (int it = 0; it < opt.max_iterations; ++it) {
-    if (res.residual <= opt.tolerance) {
-      res.status = IkStatus::kConverged;
-      res.iterations = it;
-      return res;
+  // The given start, then fixed starts spread over the joint circle (a Weyl sequence per
+  // joint), keeping the closest result.
+  static constexpr double kIrrational[8] = {0.41421356237, 0.73205080757, 0.23606797750,
+                                            0.64575131106, 0.31662479036, 0.60555127546,
+                                            0.12310562562, 0.35889894354};  // frac(sqrt(prime))
+  IkStatus best_status = IkStatus::kMaxIterations;
+  double best = std::numeric_limits<double>::infinity();
+  for (int start = 0; start <= opt.restarts; ++start) {
+    Eigen::VectorXd q = q_initial;
+    if (start > 0)
+      for (int j = 0; j < n; ++j) {
+        const double u = std::fmod(0.5 + start * kIrrational[j % 8] + 0.1 * (j / 8), 1.0);
+        q(j) = -M_PI + 2.0 * M_PI * u;
+      }
+    double residual = 0.0;
+    const IkStatus st = descend(model, target, rows, m, opt, &q, &residual, &res.iterations);
+    res.starts = start + 1;
+    if (residual < best) {
+      best = residual;
+      best_status = st;
+      res.q = q;
+      res.residual = residual;
     }
-    const Eigen::MatrixXd J6 = arm_jacobian(model, res.q);
-    Eigen::MatrixXd J(m, n);
-    for (int k = 0; k < m; ++k) J.row(k) = J6.row(rows[k]);
-    // Damped pseudo-inverse (seed eq. 14 with singularity-robust damping).
-    Eigen::JacobiSVD<Eigen::MatrixXd> svd(J, Eigen::ComputeThinU | Eigen::ComputeThinV);
-    const Eigen::VectorXd sv = svd.singularValues();
-    const double smin = sv.size() > 0 ? sv(sv.size() - 1) : 0.0;
-    double l2 = 0.0;
-    if (smin < opt.singular_threshold) {
-      const double r = smin / opt.singular_threshold;
-      l2 = (1.0 - r * r) * opt.damping * opt.damping;
-    }
-    Eigen::VectorXd s_inv(sv.size());
-    for (int k = 0; k < sv.size(); ++k) s_inv(k) = sv(k) / (sv(k) * sv(k) + l2 + 1e-300);
-    Eigen::VectorXd dq = svd.matrixV() * (s_inv.asDiagonal() * (svd.matrixU().transpose() * e));
-    const double step = dq.cwiseAbs().maxCoeff();
-    if (step > opt.max_step) dq *= opt.max_step / step;
-    res.q += dq;
-    residual(res.q, e);
-    res.residual = e.norm();
-    res.iterations = it + 1;
-    if (res.residual < best * (1.0 - 1e-6)) {
-      best = res.residual;
-      since_improvement = 0;
-    } else if (++since_improvement >= 20) {
-      res.status = IkStatus::kUnreachable;
-      res.message = "iteration stalled at a residual of " + std::to_string(res.residual) +
-                    " m: the target is not reachable from this start";
-      return res;
-    }
+    if (st == IkStatus::kConverged) break;
   }
-  if (res.residual <= opt.tolerance) {
-    res.status = IkStatus::kConverged;
-  } else {
-    res.status = IkStatus::kMaxIterations;
+  res.status = best_status;
+  if (res.status == IkStatus::kUnreachable)
+    res.message = "the closest point found is " + sci(res.residual) +
+                  " m from the target (a local minimum of the distance, from " +
+                  std::to_string(res.starts) + " starting points): the target is not reachable";
+  else if (res.status == IkStatus::kMaxIterations)
     res.message = "no convergence after " + std::to_string(opt.max_iterations) +
-                  " iterations (residual " + std::to_string(res.residual) + " m)";
-  }
+                  " iterations from each of " + std::to_string(res.starts) +
+                  " starting points (residual " + sci(res.residual) + " m)";
   return res;
 }
 

@@ -199,10 +199,11 @@ ArmJointReference::ArmJointReference(const Model& model, const ArmTask& task,
   q_.resize(static_cast<size_t>(steps * n_));
   qd_.resize(q_.size());
   qdd_.resize(q_.size());
+  const std::array<bool, 3> axes = ik.axes ? *ik.axes : arm_task_axes(model);
   std::array<int, 3> rows{};
   int m = 0;
   for (int k = 0; k < 3; ++k)
-    if (ik.axes[k]) rows[m++] = k;
+    if (axes[static_cast<size_t>(k)]) rows[static_cast<size_t>(m++)] = k;
   Eigen::VectorXd q = q_guess;
   for (int s = 0; s < steps; ++s) {
     const double t = s * dt;
@@ -214,6 +215,15 @@ ArmJointReference::ArmJointReference(const Model& model, const ArmTask& task,
                                to_string(r.status) + (r.message.empty() ? "" : ": " + r.message));
     }
     q = r.q;
+    // An axis the arm cannot move along (z of a planar arm) must already agree.
+    const Eigen::Vector3d reached = end_effector_pose_arm(model, q).translation();
+    for (int k = 0; k < 3; ++k)
+      if (!axes[static_cast<size_t>(k)] && std::abs(reached(k) - p(k)) > 1e-9)
+        throw std::runtime_error(
+            "arm task point at t = " + std::to_string(t) + " s: the arm is planar (every joint " +
+            "axis parallel to z of {0}) and its end effector stays at " + "xyz"[k] + " = " +
+            std::to_string(reached(k)) + " m, but the task point has " + "xyz"[k] + " = " +
+            std::to_string(p(k)) + " m");
     const Eigen::MatrixXd J6 = arm_jacobian(model, q);
     Eigen::MatrixXd J(m, n_);
     Eigen::VectorXd vt(m), at(m);

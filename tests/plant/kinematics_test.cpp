@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <iostream>
 
 #include "common/random.hpp"
 #include "plant/ik.hpp"
@@ -151,6 +152,114 @@ TEST(InverseKinematics, SingularStartStaysBounded) {
   const IkResult r = solve_ik(m, Eigen::Vector3d(0.5, 0.2, 0.0), q0);
   EXPECT_EQ(r.status, IkStatus::kConverged) << r.message;
   EXPECT_TRUE(r.q.allFinite());
+}
+
+// A 3-link spatial arm: the first joint turns about the vertical, the other two in the plane
+// it carries (alpha_1 = pi/2, d_1 = 0.2 m).
+Model spatial_three_link_arm() {
+  ModelDescription d = default_description();
+  d.links.clear();
+  const double a[3] = {0.0, 0.3, 0.25}, al[3] = {M_PI / 2, 0, 0}, dd[3] = {0.2, 0, 0};
+  for (int i = 0; i < 3; ++i) {
+    DhLink l;
+    l.a = a[i];
+    l.alpha = al[i];
+    l.d = dd[i];
+    l.mass = 1.0;
+    l.inertia = Eigen::Matrix3d::Identity() * 0.01;
+    d.links.push_back(l);
+  }
+  return Model(d);
+}
+
+TEST(InverseKinematics, TaskAxesFollowTheArm) {
+  EXPECT_EQ(arm_task_axes(Model(default_description())), (std::array<bool, 3>{true, true, false}));
+  EXPECT_EQ(arm_task_axes(spatial_arm()), (std::array<bool, 3>{true, true, true}));
+  EXPECT_EQ(arm_task_axes(spatial_three_link_arm()), (std::array<bool, 3>{true, true, true}));
+}
+
+// 1,000 random reachable targets per arm (the image of uniform joint angles), every one solved
+// from the reference's default start (0.2, 0.6, -0.6, 0, ...) to the tolerance, on the arm's
+// own task axes; the true end-effector error (all three axes) is within 1e-12 m.
+TEST(InverseKinematics, ThousandRandomReachableTargetsConvergeFromOneStart) {
+  const Model arms[3] = {Model(default_description()), spatial_arm(), spatial_three_link_arm()};
+  for (int a = 0; a < 3; ++a) {
+    const Model& m = arms[a];
+    const int n = m.num_links();
+    common::Rng rng(100 + static_cast<std::uint64_t>(a));
+    Eigen::VectorXd q0 = Eigen::VectorXd::Zero(n);
+    q0(0) = 0.2;
+    q0(1) = 0.6;
+    q0(2) = -0.6;
+    int converged = 0, restarted = 0;
+    double worst = 0.0;
+    for (int t = 0; t < 1000; ++t) {
+      Eigen::VectorXd q_true(n);
+      for (int i = 0; i < n; ++i) q_true(i) = rng.uniform(-M_PI, M_PI);
+      const Eigen::Vector3d target = end_effector_pose_arm(m, q_true).translation();
+      const IkResult r = solve_ik(m, target, q0);
+      if (r.status == IkStatus::kConverged) ++converged;
+      if (r.starts > 1) ++restarted;
+      worst = std::max(worst, (end_effector_pose_arm(m, r.q).translation() - target).norm());
+      EXPECT_EQ(r.status, IkStatus::kConverged)
+          << "arm " << a << " target " << t << ": " << r.message;
+    }
+    EXPECT_EQ(converged, 1000) << "arm " << a;
+    EXPECT_LE(worst, 1e-12) << "arm " << a;
+    std::cout << "arm " << a << ": 1000 of 1000 converged, " << restarted
+              << " needed a restart, largest end-effector error " << worst << " m\n";
+  }
+}
+
+// Targets approaching full reach (the stretched arm is singular there) converge to the
+// tolerance; beyond the reach they are unreachable, with the residual in scientific notation.
+TEST(InverseKinematics, FullReachTargetsConvergeOrAreUnreachableWithTheTrueResidual) {
+  const Model m(default_description());
+  const double reach = arm_reach(m);  // 0.70 m: the planar arm stretched
+  Eigen::VectorXd q0(3);
+  q0 << 0.2, 0.6, -0.6;
+  for (int k = 3; k <= 15; ++k) {
+    const double r = reach * (1.0 - std::pow(10.0, -k));
+    const Eigen::Vector3d target(r * std::cos(0.4), r * std::sin(0.4), 0.0);
+    const IkResult res = solve_ik(m, target, q0);
+    EXPECT_EQ(res.status, IkStatus::kConverged) << "1 - 1e-" << k << " of reach: " << res.message;
+    EXPECT_LE((end_effector_pose_arm(m, res.q).translation() - target).norm(), 1e-10);
+  }
+  const IkResult at = solve_ik(m, Eigen::Vector3d(reach, 0.0, 0.0), q0);
+  EXPECT_EQ(at.status, IkStatus::kConverged) << at.message;
+  const IkResult beyond = solve_ik(m, Eigen::Vector3d(reach + 1e-6, 0.0, 0.0), q0);
+  EXPECT_EQ(beyond.status, IkStatus::kUnreachable);
+  EXPECT_NE(beyond.message.find("e-01 m"), std::string::npos) << beyond.message;
+  // Within the reach bound (0.75 m from the origin) but off the spatial arm's workspace, the
+  // sphere of 0.55 m about its shoulder at z = 0.2 m: 0.6 m below the shoulder, the closest
+  // point is 0.05 m away. A local minimum, reported with its distance.
+  const Model s = spatial_three_link_arm();
+  const IkResult off = solve_ik(s, Eigen::Vector3d(0.0, 0.0, -0.4), q0);
+  EXPECT_EQ(off.status, IkStatus::kUnreachable);
+  EXPECT_NEAR(off.residual, 0.05, 1e-10) << off.message;
+  EXPECT_NE(off.message.find("5.000e-02 m from the target"), std::string::npos) << off.message;
+}
+
+// The arm reference solves the arm's own task axes: a spatial arm holds its point in x, y and
+// z; a planar arm refuses a point off its plane instead of ignoring z.
+TEST(ArmJointReference, SpatialArmHoldsItsPointInThreeAxesAndAPlanarArmRefusesZ) {
+  const Model s = spatial_three_link_arm();
+  ArmTask hold;
+  hold.centre = Eigen::Vector3d(0.3, 0.1, 0.15);
+  Eigen::VectorXd guess(3);
+  guess << 0.2, 0.6, -0.6;
+  const ArmJointReference ref(s, hold, guess, 0.5, 1.0);
+  Eigen::VectorXd q(3);
+  ref.sample(0.5, q.data(), nullptr, nullptr);
+  EXPECT_LE((end_effector_pose_arm(s, q).translation() - hold.centre).norm(), 1e-12);
+  const Model planar(default_description());
+  try {
+    const ArmJointReference bad(planar, hold, guess, 0.5, 1.0);
+    FAIL() << "expected std::runtime_error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("the arm is planar"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("z = 0.150000 m"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Kinematics, WheelRatesInvertBaseTwist) {

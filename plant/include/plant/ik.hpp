@@ -1,17 +1,25 @@
-// Newton-Raphson inverse kinematics with the Jacobian pseudo-inverse (seed eq. 13-14),
-// damped near singularities.
+// Inverse kinematics of the end-effector position (seed eq. 13-14): Newton-Raphson steps with
+// the Jacobian pseudo-inverse, damped Levenberg-Marquardt style.
 //
-// Solves p(q) = target for the end-effector origin in the arm base frame {0}, on a chosen
-// subset of the axes (the seed's planar arm: x and y of {0}; a 3-D arm: all three). Each
-// iteration: e = target - p(q), dq = J+ e (eq. 14), q += dq, where J+ = J'(J J' + l^2 I)^-1 and
-// the damping l^2 grows smoothly from 0 when the smallest singular value of J falls below
-// `singular_threshold` (Maciejewski & Klein), so the step stays bounded near singularities.
+// Solves p(q) = target for the end-effector origin in the arm base frame {0}, on the task axes
+// (arm_task_axes(): x and y of {0} for a planar arm such as the seed's, whose end effector
+// cannot leave its plane; x, y and z for a spatial arm). Each iteration: e = target - p(q),
+// dq = J+ e (eq. 14) with J+ = V diag(s / (s^2 + lambda)) U' from the SVD of the task rows of
+// J. The damping lambda adapts to the progress (Levenberg-Marquardt): a step that lowers the
+// residual is taken and lambda shrinks tenfold, down to 0 (plain Gauss-Newton, quadratic
+// convergence near a regular solution); a step that does not is refused and lambda grows
+// tenfold. It starts at `damping`^2 when the smallest singular value is below
+// `singular_threshold`, else at 0. When lambda can grow no further without the step vanishing,
+// the iterate is a local minimum of the distance: converged if within `tolerance`, else the
+// solver restarts from `restarts` fixed starting points spread over the joint circle
+// (deterministic) and keeps the closest result, reported as unreachable with its residual.
 //
 // Thread safety: pure function. Allocates (small Eigen temporaries): not for inner loops.
 #pragma once
 
 #include <Eigen/Core>
 #include <array>
+#include <optional>
 #include <string>
 
 #include "plant/model.hpp"
@@ -19,29 +27,32 @@
 namespace plant {
 
 struct IkOptions {
-  int max_iterations = 200;
+  int max_iterations = 200;          ///< per start
   double tolerance = 1e-12;          ///< m, on the task-space residual norm
-  double damping = 0.05;             ///< l_max, m: damping at a singular configuration
+  double damping = 0.05;             ///< m: initial damping sqrt(lambda) at a singular start
   double singular_threshold = 0.02;  ///< m: smallest singular value below which damping starts
   double max_step = 0.5;             ///< rad: largest joint change per iteration
-  std::array<bool, 3> axes{true, true, false};  ///< task axes of {0}: the seed's planar (x, y)
+  int restarts = 8;  ///< further fixed starting points tried when the first start stalls
+  /// Task axes of {0}; unset: arm_task_axes() of the model.
+  std::optional<std::array<bool, 3>> axes;
   /// Returns false and names the field in *why when an option is out of range.
   bool IsValid(std::string* why) const;
 };
 
 enum class IkStatus {
   kConverged,      ///< residual <= tolerance
-  kUnreachable,    ///< target outside the workspace, or the iteration stalled at a residual
+  kUnreachable,    ///< beyond the reach bound, or every start ended at a local minimum above it
   kMaxIterations,  ///< still improving when the iteration limit was hit
 };
 std::string to_string(IkStatus status);
 
 struct IkResult {
   IkStatus status = IkStatus::kMaxIterations;
-  Eigen::VectorXd q;  ///< last iterate (n)
-  int iterations = 0;
+  Eigen::VectorXd q;      ///< the closest iterate found (n)
+  int iterations = 0;     ///< over every start
+  int starts = 0;         ///< starting points used (1 + restarts taken)
   double residual = 0.0;  ///< m, task-space error norm at q
-  std::string message;
+  std::string message;    ///< why it did not converge (residuals in scientific notation)
 };
 
 /// target: position in {0} (m); q_initial: starting joint angles (n). Throws
@@ -51,5 +62,10 @@ IkResult solve_ik(const Model& model, const Eigen::Vector3d& target,
 
 /// Upper bound of the distance from the origin of {0} that the end effector can reach (m).
 double arm_reach(const Model& model);
+
+/// The position axes of {0} the arm can move its end effector along: x and y when every joint
+/// axis is parallel to z0 (every alpha_i a multiple of pi: a planar arm, whose end effector
+/// stays at one height of {0}); x, y and z otherwise.
+std::array<bool, 3> arm_task_axes(const Model& model);
 
 }  // namespace plant
