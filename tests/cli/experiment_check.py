@@ -98,6 +98,34 @@ for c in spec["cells"]:
     if g not in groups:
         groups.append(g)
 orderings = {(o["scenario"], o["metric"]): o for o in res["orderings"]}
+expected_verdict = {}
+all_tests = []
+
+
+def mann_whitney_p(a, b):
+    """Two-sided Mann-Whitney U p-value, written independently of results/stats.cpp: exact
+    by enumerating every split of the pooled ranks (no ties, both samples <= 8), else the
+    normal approximation with tie and continuity correction (scipy's "asymptotic")."""
+    import itertools, math
+    na, nb = len(a), len(b)
+    u = sum((x > y) + 0.5 * (x == y) for x in a for y in b)
+    pooled = a + b
+    if len(set(pooled)) == len(pooled) and na <= 8 and nb <= 8:
+        big = max(u, na * nb - u)
+        hits = total = 0
+        for chosen in itertools.combinations(range(na + nb), na):
+            uu = sum(chosen) - na * (na - 1) // 2
+            total += 1
+            hits += uu >= big - 1e-9
+        return min(1.0, 2.0 * hits / total)
+    n = na + nb
+    tie = sum(c ** 3 - c for c in (pooled.count(v) for v in set(pooled)))
+    var = na * nb / 12.0 * ((n + 1) - tie / (n * (n - 1)))
+    if var <= 0:
+        return 1.0
+    z = (max(u, na * nb - u) - na * nb / 2 - 0.5) / math.sqrt(var)
+    return min(1.0, math.erfc(z / math.sqrt(2.0)))
+
 assert len(orderings) == len(groups)
 for g in groups:
     members = [c for c in spec["cells"] if (c["scenario"], c["metric"]) == g]
@@ -133,7 +161,64 @@ for g in groups:
             verdict.append(f"paper's {cl['direction']} is {cl['best']}, ours is {best or 'undefined'}")
     if not verdict:
         verdict.append("paper gives no ordering" if len(members) > 1 else "one variant: no ordering")
-    assert o["verdict"] == "; ".join(verdict), (g, o["verdict"], verdict)
+    expected_verdict["; ".join(verdict)] = None
+    # The claimed pairs (lower, higher) the report must test: the paper's full ordering, else
+    # its best against every other variant; none when ours are round-off.
+    claimed = set()
+    if not round_off:
+        if len(members) > 1 and all(p is not None for p in paper):
+            claimed |= {(members[a]["variant"], members[b]["variant"]) for a in range(len(members))
+                        for b in range(len(members)) if paper[a] < paper[b]}
+        for cl in claims[-1:]:
+            for c in members:
+                if c["variant"] != cl["best"]:
+                    claimed.add((cl["best"], c["variant"]) if cl["direction"] == "lowest"
+                                else (c["variant"], cl["best"]))
+    got = [(t["lower"], t["higher"]) for t in o["tests"]]
+    assert got == sorted(claimed), (g, got, sorted(claimed))
+    for t in o["tests"]:
+        a = [v for v in cells[(t["lower"],) + g]["ours"]["values"] if v is not None]
+        b = [v for v in cells[(t["higher"],) + g]["ours"]["values"] if v is not None]
+        want_p = mann_whitney_p(a, b) if a and b else None
+        assert (t["p"] is None) == (want_p is None), t
+        if want_p is not None:
+            assert abs(t["p"] - want_p) <= 1e-12 * max(1.0, want_p), (t, want_p)
+        all_tests.append((o, t, verdict))
+
+# Holm over every tested claim of the experiment, then each verdict.
+ps = [t["p"] for _, t, _ in all_tests if t["p"] is not None]
+order = sorted(range(len(ps)), key=lambda i: ps[i])
+holm, running = [0.0] * len(ps), 0.0
+for r, i in enumerate(order):
+    running = max(running, min(1.0, (len(ps) - r) * ps[i]))
+    holm[i] = running
+k = 0
+summary = {}
+for o, t, verdict in all_tests:
+    if t["p"] is None:
+        want = "not decided (no value of ours for one side)"
+    else:
+        assert abs(t["p_holm"] - holm[k]) <= 1e-12, (t, holm[k])
+        if holm[k] >= 0.05:
+            want = "not decided at p < 0.05"
+        else:
+            want = "reproduced" if t["median_lower"] < t["median_higher"] else "reversed"
+        k += 1
+    assert t["verdict"] == want, (t, want)
+    key = (o["scenario"], o["metric"])
+    summary.setdefault(key, [0, 0, 0])[["reproduced", "reversed"].index(want) if want in ("reproduced", "reversed") else 2] += 1
+for o in res["orderings"]:
+    base = o["verdict"].split("; tested: ")[0]
+    assert base in expected_verdict, (o["verdict"], list(expected_verdict))
+    key = (o["scenario"], o["metric"])
+    if key in summary:
+        r_, v_, u_ = summary[key]
+        assert o["verdict"] == base + f"; tested: {r_} reproduced, {v_} reversed, {u_} not decided (Mann-Whitney, Holm, p < 0.05)", o["verdict"]
+    else:
+        assert o["verdict"] == base, o["verdict"]
+tot = [sum(v[i] for v in summary.values()) for i in range(3)]
+assert res["claims"]["reproduced"] == tot[0] and res["claims"]["reversed"] == tot[1] and res["claims"]["not_decided"] == tot[2], (res["claims"], tot)
+assert f"our numbers support {tot[0]}, contradict {tot[1]} and cannot decide {tot[2]}" in md
 
 # Plots: every file exists, is an SVG document, and is referenced by both reports.
 for p in spec["plots"]:

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "experiment.hpp"
+#include "results/compare.hpp"
 #include "results/files.hpp"
 #include "results/html.hpp"
 #include "results/number_format.hpp"
@@ -103,6 +104,77 @@ std::vector<size_t> ascending(const std::vector<double>& v) {
   return idx;
 }
 
+/// An ordering is decided when its Holm-adjusted two-sided Mann-Whitney p is below this.
+constexpr double kAlpha = 0.05;
+
+// The paper's claim "a < b" (or "a is the lowest / highest") on one (scenario, metric), tested
+// on the per-seed values: two-sided Mann-Whitney U (results::mann_whitney_u), p Holm-adjusted
+// later over every claimed pair of the experiment.
+json pair_test(const ExperimentRun& run, const std::string& scenario, const std::string& metric,
+               const std::string& a, const std::string& b) {
+  auto finite = [&](const std::string& name) {
+    std::vector<double> out;
+    if (const auto* v = find_variant(run, name))
+      for (double x : cell_values(*v, scenario, metric))
+        if (std::isfinite(x)) out.push_back(x);
+    return out;
+  };
+  const std::vector<double> va = finite(a), vb = finite(b);
+  json t = {{"claim", a + " < " + b}, {"lower", a}, {"higher", b}, {"n", {va.size(), vb.size()}}};
+  if (va.empty() || vb.empty()) {
+    t["p"] = nullptr;
+    return t;
+  }
+  const results::MannWhitneyResult mw = results::mann_whitney_u(va, vb);
+  t["u"] = mw.u;
+  t["p"] = mw.p_value;
+  t["exact"] = mw.exact;
+  t["median_lower"] = results::median(va);
+  t["median_higher"] = results::median(vb);
+  return t;
+}
+
+// Holm over every tested pair of the experiment, then each pair's verdict and each ordering's
+// summary of them.
+void decide_pairs(json* orderings) {
+  std::vector<json*> tested;
+  std::vector<double> p;
+  for (auto& o : *orderings)
+    for (auto& t : o["tests"])
+      if (t["p"].is_number()) {
+        tested.push_back(&t);
+        p.push_back(t["p"].get<double>());
+      }
+  const std::vector<double> holm = results::holm_adjust(p);
+  for (size_t k = 0; k < tested.size(); ++k) (*tested[k])["p_holm"] = holm[k];
+  for (auto& o : *orderings) {
+    int reproduced = 0, reversed = 0, undecided = 0;
+    for (auto& t : o["tests"]) {
+      std::string v;
+      if (!t.contains("p_holm")) {
+        v = "not decided (no value of ours for one side)";
+        ++undecided;
+      } else if (t["p_holm"].get<double>() >= kAlpha) {
+        v = "not decided at p < 0.05";
+        ++undecided;
+      } else if (t["median_lower"].get<double>() < t["median_higher"].get<double>()) {
+        v = "reproduced";
+        ++reproduced;
+      } else {
+        v = "reversed";
+        ++reversed;
+      }
+      t["verdict"] = v;
+    }
+    if (o["tests"].empty()) continue;
+    o["tests_summary"] = {
+        {"reproduced", reproduced}, {"reversed", reversed}, {"not_decided", undecided}};
+    o["verdict"] = o["verdict"].get<std::string>() + "; tested: " + std::to_string(reproduced) +
+                   " reproduced, " + std::to_string(reversed) + " reversed, " +
+                   std::to_string(undecided) + " not decided (Mann-Whitney, Holm, p < 0.05)";
+  }
+}
+
 json orderings_json(const ExperimentRun& run, const json& cells) {
   const jobs::ExperimentSpec& spec = *run.spec;
   std::vector<std::pair<std::string, std::string>> groups;
@@ -193,8 +265,26 @@ json orderings_json(const ExperimentRun& run, const json& cells) {
     std::string v;
     for (const auto& s : verdicts) v += (v.empty() ? "" : "; ") + s;
     o["verdict"] = v;
+    // Every pair the paper orders (a full ordering, else its best against each other variant),
+    // tested on the per-seed values; none when our values are round-off.
+    o["tests"] = json::array();
+    if (!round_off) {
+      std::set<std::pair<std::string, std::string>> claimed;
+      if (paper_full)
+        for (size_t a = 0; a < names.size(); ++a)
+          for (size_t b = 0; b < names.size(); ++b)
+            if (paper[a] < paper[b]) claimed.insert({names[a], names[b]});
+      if (claim)
+        for (const auto& other : names)
+          if (other != claim->best)
+            claimed.insert(claim->direction == "lowest" ? std::pair{claim->best, other}
+                                                        : std::pair{other, claim->best});
+      for (const auto& [a, b] : claimed)
+        o["tests"].push_back(pair_test(run, scenario, metric, a, b));
+    }
     out.push_back(o);
   }
+  decide_pairs(&out);
   return out;
 }
 
@@ -398,6 +488,21 @@ json experiment_results_json(const ExperimentRun& run) {
   }
   r["cells"] = cells;
   r["orderings"] = orderings_json(run, cells);
+  json claims = {{"tests", 0},       {"reproduced", 0},       {"reversed", 0},
+                 {"not_decided", 0}, {"round_off_groups", 0}, {"alpha", kAlpha}};
+  for (const auto& o : r["orderings"]) {
+    if (o["verdict"].get<std::string>().find("round-off") != std::string::npos)
+      claims["round_off_groups"] = claims["round_off_groups"].get<int>() + 1;
+    for (const auto& t : o["tests"]) {
+      const std::string v = t["verdict"];
+      const char* key = v == "reproduced" ? "reproduced"
+                        : v == "reversed" ? "reversed"
+                                          : "not_decided";
+      claims[key] = claims[key].get<int>() + 1;
+      claims["tests"] = claims["tests"].get<int>() + 1;
+    }
+  }
+  r["claims"] = claims;
   json choices = json::array();
   for (const auto& c : spec.choices)
     choices.push_back({{"what", c.what}, {"choice", c.choice}, {"reason", c.reason}});
@@ -453,6 +558,55 @@ json write_experiment_report(const ExperimentRun& run, const std::string& folder
     ord_rows.push_back({o["scenario"], o["metric"], o["ours_text"],
                         paper.empty() ? "not reported" : paper, o["verdict"]});
   }
+  // The paper's ordering claims, tested (up front in both reports).
+  const std::vector<std::string> test_head = {"scenario", "metric",        "claim",    "medians",
+                                              "seeds",    "p (two-sided)", "p (Holm)", "verdict"};
+  std::vector<std::vector<std::string>> test_rows;
+  const int reproduced = r["claims"]["reproduced"], reversed = r["claims"]["reversed"],
+            undecided = r["claims"]["not_decided"],
+            round_off_groups = r["claims"]["round_off_groups"];
+  for (const auto& o : r["orderings"]) {
+    for (const auto& t : o["tests"]) {
+      const std::string v = t["verdict"];
+      test_rows.push_back(
+          {o["scenario"], o["metric"], t["claim"],
+           t.contains("median_lower")
+               ? h(val(t["median_lower"])) + " vs " + h(val(t["median_higher"]))
+               : "-",
+           std::to_string(t["n"][0].get<int>()) + " vs " + std::to_string(t["n"][1].get<int>()),
+           t["p"].is_number() ? results::human(t["p"].get<double>(), 3) : "-",
+           t.contains("p_holm") ? results::human(val(t["p_holm"]), 3) : "-", v});
+    }
+  }
+  std::ostringstream claims_text;
+  const int tests = reproduced + reversed + undecided;
+  const size_t n_seeds = run.seeds.size();
+  claims_text << "Of the paper's " << tests << " ordering claims (pairs of variants it orders on "
+              << "one scenario and metric), our numbers support " << reproduced << ", contradict "
+              << reversed << " and cannot decide " << undecided
+              << " (two-sided Mann-Whitney U on the per-seed values, Holm-corrected over all "
+              << tests << " claims, p < 0.05).";
+  if (tests > 0 && n_seeds > 0) {
+    // The smallest two-sided exact p with n seeds a side: 2 / C(2n, n).
+    double comb = 1.0;
+    for (size_t k = 1; k <= n_seeds; ++k) comb = comb * static_cast<double>(n_seeds + k) / k;
+    const double best_p = 2.0 / comb, needed = kAlpha / tests;
+    claims_text << " With " << n_seeds << " seeds a side the exact test (no ties) reaches at "
+                << "best p = " << results::human(best_p, 3)
+                << ", when every seed of one variant beats every seed of the other; Holm over "
+                << tests << " claims asks p < " << results::human(needed, 3)
+                << " of the strongest"
+                << (best_p >= needed ? ": more seeds (--seeds) are needed to decide a claim "
+                                       "between two tuned variants"
+                                     : "")
+                << ". An untuned variant's values can be identical on every seed (ties: the "
+                   "normal approximation).";
+  }
+  if (round_off_groups > 0)
+    claims_text << " " << round_off_groups
+                << " scenario-metric groups cannot be decided at all: every value of ours is "
+                   "round-off (< 1e-12), the scenario does not excite the metric.";
+  claims_text << " Untested orderings (the paper gives no order) are in the Orderings table.";
   std::vector<std::vector<std::string>> run_rows;
   for (const auto& v : r["variants"]) {
     double wall = 0.0;
@@ -530,6 +684,8 @@ json write_experiment_report(const ExperimentRun& run, const std::string& folder
   };
   std::ostringstream md;
   md << "# " << spec.title << "\n\n" << intro.str() << "\n\n";
+  md << "## The paper's claims, tested\n\n" << claims_text.str() << "\n\n";
+  if (!test_rows.empty()) md << md_table(test_head, test_rows) << "\n";
   md << "## Cells: the paper's number beside ours\n\n" << md_table(cell_head, cell_rows) << "\n";
   md << "## Orderings (computed from our medians)\n\n" << md_table(ord_head, ord_rows) << "\n";
   md << "## Plots\n\n" << plot_note << "\n\n";
@@ -548,6 +704,9 @@ json write_experiment_report(const ExperimentRun& run, const std::string& folder
   std::ostringstream body;
   body << "<h1>" << results::svg::escape(spec.title) << "</h1>\n<p>"
        << results::svg::escape(intro.str()) << "</p>\n";
+  body << "<h2>The paper's claims, tested</h2>\n<p>" << results::svg::escape(claims_text.str())
+       << "</p>\n";
+  if (!test_rows.empty()) body << results::html_table(test_head, test_rows);
   body << "<h2>Cells: the paper's number beside ours</h2>\n"
        << results::html_table(cell_head, cell_rows);
   body << "<h2>Orderings (computed from our medians)</h2>\n"
