@@ -97,12 +97,17 @@ void environment_forces(const Model& model, Data& data, const Environment& env, 
       Q += Qw;
     }
     if (env.has_surface && !env.surface.surfaces.empty()) {
-      const double s_path =
-          env.surface.direction.dot(Eigen::Vector2d(q(0), q(1)) - env.surface.origin);
-      const Surface& surf =
-          env.surface.surfaces[static_cast<size_t>(env.surface.surface_index(s_path))];
+      double s, c;
+      sin_cos(q(2), &s, &c);
       const double normal = 0.5 * model.total_mass() * model.gravity();
       for (int k = 0; k < 2; ++k) {
+        // The surface under this wheel's contact point: right wheel (k = 0) at y_B = -b, left
+        // at +b, so a wheel meets a boundary the other has not reached yet.
+        const double side = k == 0 ? -b.half_track : b.half_track;
+        const Eigen::Vector2d contact(q(0) - side * s, q(1) + side * c);
+        const double s_path = env.surface.direction.dot(contact - env.surface.origin);
+        const Surface& surf =
+            env.surface.surfaces[static_cast<size_t>(env.surface.surface_index(s_path))];
         Q(k) -= surf.rolling_resistance * normal * b.wheel_radius *
                     tanh_fast(eta(k) / env.surface.smoothing_velocity) +
                 surf.viscous * eta(k);

@@ -1,6 +1,8 @@
 // Plant descriptions from JSON: presets, overrides, and bad input named by its pointer.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "plant/disturbance.hpp"
 #include "plant/dynamics.hpp"
 #include "plant/model.hpp"
@@ -156,6 +158,33 @@ TEST(Disturbance, SurfaceMapFollowsTheSeedRun) {
   EXPECT_EQ(s.surfaces[static_cast<size_t>(s.surface_index(7.5))].name, "carpet");
   EXPECT_EQ(s.surfaces[static_cast<size_t>(s.surface_index(14.0))].name, "sand");
   EXPECT_EQ(s.surfaces[static_cast<size_t>(s.surface_index(20.0))].name, "sand");
+}
+
+// Rolling resistance acts on each wheel by the surface under its own contact point: heading
+// +y across the seed map's tile/carpet boundary at x = 5 m, the right wheel (x + b) is on
+// carpet while the left (x - b) is still on tile; heading +x, both are on the same strip.
+TEST(Disturbance, EachWheelMeetsTheSurfaceUnderItsContactPoint) {
+  const Model m(default_description());
+  Data d(m);
+  Environment env;
+  env.has_surface = true;
+  env.surface = SurfaceMap::seed_tile_carpet_sand();
+  VecQ q = VecQ::Zero(m.nq());
+  VecV eta = VecV::Zero(m.nv());
+  eta(0) = eta(1) = 5.0;  // rolling forward, far above the smoothing velocity
+  const double b = m.base().half_track, r = m.base().wheel_radius;
+  const double per_c = 0.5 * m.total_mass() * m.gravity() * r * std::tanh(5.0 / 0.01);
+  q(0) = 5.0 - b / 2;
+  q(2) = M_PI / 2;
+  VecV Q;
+  environment_forces(m, d, env, 0.0, q, eta, Q);
+  // right wheel at x = 5 + b / 2: carpet (c_rr 0.030, viscous 0.02 N m s/rad)
+  EXPECT_NEAR(Q(0), -0.030 * per_c - 0.02 * 5.0, 1e-9 * per_c);
+  EXPECT_NEAR(Q(1), -0.010 * per_c, 1e-9 * per_c);  // left wheel at x = 5 - 3 b / 2: tile
+  q(2) = 0.0;
+  environment_forces(m, d, env, 0.0, q, eta, Q);
+  EXPECT_NEAR(Q(0), -0.010 * per_c, 1e-9 * per_c);
+  EXPECT_NEAR(Q(1), -0.010 * per_c, 1e-9 * per_c);
 }
 
 TEST(Disturbance, SensorNoiseIsDeterministicInItsSeed) {

@@ -41,9 +41,11 @@ struct Wind {
   Eigen::Vector2d velocity(double t) const;
 };
 
-/// Friction map along a straight path: segments of surface with their own rolling
-/// resistance. The base's position is projected on `direction` from `origin` to find the
-/// segment. The resisting torque on each wheel is
+/// Friction map: strips of surface with their own rolling resistance, bounded by lines
+/// perpendicular to `direction`. Each wheel's contact point (axle midpoint -/+ half_track
+/// along y_B) is projected on `direction` from `origin` to find the strip under that wheel, so
+/// a boundary that the path crosses at an angle (or a map whose direction is across the path:
+/// split friction) acts on the two wheels differently. The resisting torque on each wheel is
 ///   tau = c_rr (m g / 2) r tanh(theta_dot / eps) + viscous theta_dot   (N m),
 /// with c_rr the dimensionless rolling-resistance coefficient and m the model's total mass.
 struct Surface {
