@@ -143,8 +143,9 @@ for g in groups:
     round_off = all(m is not None and abs(m) < 1e-12 for m in med)
     if round_off:
         verdict.append("every value of ours is at round-off level (< 1e-12): no ordering")
-    if not round_off and len(members) > 1 and all(p is not None for p in paper):
-        pairs = [(a, b) for a in range(len(members)) for b in range(len(members)) if paper[a] < paper[b]]
+    if not round_off and sum(p is not None for p in paper) > 1:
+        pairs = [(a, b) for a in range(len(members)) for b in range(len(members))
+                 if paper[a] is not None and paper[b] is not None and paper[a] < paper[b]]
         rev = sum(1 for a, b in pairs if not (med[a] is not None and med[b] is not None and med[a] < med[b]))
         verdict.append("ordering agrees" if rev == 0 else f"ordering differs ({rev} of {len(pairs)} pairs reversed)")
     claims = [cl for cl in spec.get("claims", []) if (cl["scenario"], cl["metric"]) == g]
@@ -166,9 +167,10 @@ for g in groups:
     # its best against every other variant; none when ours are round-off.
     claimed = set()
     if not round_off:
-        if len(members) > 1 and all(p is not None for p in paper):
+        if sum(p is not None for p in paper) > 1:
             claimed |= {(members[a]["variant"], members[b]["variant"]) for a in range(len(members))
-                        for b in range(len(members)) if paper[a] < paper[b]}
+                        for b in range(len(members))
+                        if paper[a] is not None and paper[b] is not None and paper[a] < paper[b]}
         for cl in claims[-1:]:
             for c in members:
                 if c["variant"] != cl["best"]:

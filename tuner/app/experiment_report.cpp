@@ -212,14 +212,15 @@ json orderings_json(const ExperimentRun& run, const json& cells) {
     });
     if (round_off)
       verdicts.push_back("every value of ours is at round-off level (< 1e-12): no ordering");
+    // The paper's ordering of the variants it gives a value for (controls it does not report
+    // are ours alone).
     const bool paper_full =
-        names.size() > 1 &&
-        std::all_of(paper.begin(), paper.end(), [](double p) { return std::isfinite(p); });
+        std::count_if(paper.begin(), paper.end(), [](double p) { return std::isfinite(p); }) > 1;
     if (paper_full) {
       const auto pi = ascending(paper);
       o["paper"] = json::array();
       std::string ptext;
-      for (size_t k = 0; k < pi.size(); ++k) {
+      for (size_t k = 0; k < pi.size() && std::isfinite(paper[pi[k]]); ++k) {
         o["paper"].push_back(names[pi[k]]);
         ptext += (k ? " < " : "") + names[pi[k]] + " (" + h(paper[pi[k]]) + ")";
       }
