@@ -24,6 +24,9 @@ find_package(Ceres REQUIRED)
 find_package(TBB REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
+# pagmo2 (Debian libpagmo-dev, with Boost.Serialization): the engine's CMA-ES, xNES, SADE and
+# generational PSO (tuner/src/pagmo_optimizer.cpp only).
+find_package(Pagmo REQUIRED)
 
 # Shared helpers used by every layer (random streams). Header-only.
 add_library(tuner_common INTERFACE)

@@ -12,6 +12,10 @@ if(TUNER_BUILD_TESTS)
       endif()
       target_link_libraries(test_${layer} PRIVATE GTest::gtest_main ${lib}
         nlohmann_json::nlohmann_json)
+      if(layer STREQUAL "tuner")
+        # pagmo_optimizer_test runs pagmo's algorithms directly beside the ask/tell adapter.
+        target_link_libraries(test_${layer} PRIVATE Pagmo::pagmo)
+      endif()
       target_compile_definitions(test_${layer} PRIVATE
         TUNER_SOURCE_DIR="${PROJECT_SOURCE_DIR}" TUNER_BINARY_DIR="${CMAKE_BINARY_DIR}")
       gtest_discover_tests(test_${layer} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
@@ -36,19 +40,15 @@ endif()
 if(TUNER_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   file(GLOB BENCHES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/bench_*.cpp)
-  # bench_engine compares our PSO with pagmo2's (Debian libpagmo-dev) in the same run; without
-  # pagmo it still builds and runs our side only (TUNER_HAVE_PAGMO undefined).
-  find_package(Pagmo CONFIG QUIET NAMES pagmo)
+  # bench_engine compares our PSO with pagmo2's (Debian libpagmo-dev, required by the engine)
+  # in the same run.
   foreach(src ${BENCHES})
     get_filename_component(name ${src} NAME_WE)
     add_executable(${name} ${src})
     target_link_libraries(${name} PRIVATE benchmark::benchmark tuner::engine)
-    if(name STREQUAL "bench_engine" AND Pagmo_FOUND)
+    if(name STREQUAL "bench_engine")
       target_link_libraries(${name} PRIVATE Pagmo::pagmo)
       target_compile_definitions(${name} PRIVATE TUNER_HAVE_PAGMO=1)
     endif()
   endforeach()
-  if(NOT Pagmo_FOUND)
-    message(STATUS "pagmo2 not found: bench_engine runs without the pagmo side")
-  endif()
 endif()

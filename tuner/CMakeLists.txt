@@ -1,11 +1,12 @@
-# tuner (engine): rollout loop, metrics, objectives, evaluators, optimizers (PSO, SSA, NLopt),
-# Ceres least-squares fitting. Ceres is confined to src/ceres_*.cpp.
+# tuner (engine): rollout loop, metrics, objectives, evaluators, optimizers (PSO, SSA, NLopt,
+# pagmo2), Ceres least-squares fitting. Ceres is confined to src/ceres_*.cpp, pagmo2 to
+# src/pagmo_optimizer.cpp.
 # (The target itself is declared by tuner_add_layer in the top-level CMakeLists.txt.)
 tuner_add_layer(tuner_engine tuner::engine tuner)
 if(TUNER_LAYER_HAS_SOURCES_tuner_engine)
-  target_link_libraries(tuner_engine PUBLIC tuner::plant tuner::controllers TBB::tbb nlohmann_json::nlohmann_json PRIVATE NLopt::nlopt Ceres::ceres)
+  target_link_libraries(tuner_engine PUBLIC tuner::plant tuner::controllers TBB::tbb nlohmann_json::nlohmann_json PRIVATE NLopt::nlopt Ceres::ceres Pagmo::pagmo)
 else()
-  target_link_libraries(tuner_engine INTERFACE tuner::plant tuner::controllers TBB::tbb NLopt::nlopt Ceres::ceres nlohmann_json::nlohmann_json)
+  target_link_libraries(tuner_engine INTERFACE tuner::plant tuner::controllers TBB::tbb NLopt::nlopt Ceres::ceres Pagmo::pagmo nlohmann_json::nlohmann_json)
 endif()
 
 # tuner::mpi: rollouts on MPI ranks (tuner/mpi_executor.hpp, docs/mpi.md). Only with

@@ -323,6 +323,13 @@ json optimizer_defaults(const std::string& type) {
             {"scout_fraction", 0.1},
             {"safety_threshold", 0.8}};
   }
+  // pagmo2 (tuner/pagmo_optimizer.hpp); `iterations` stays unset: the budget decides.
+  if (type == "cmaes" || type == "xnes") return {{"population", 20}, {"sigma0", 0.2}};
+  if (type == "sade") return {{"population", 20}};
+  if (type == "pagmo_pso") {
+    return {{"population", 30}, {"omega", 0.7298}, {"eta1", 2.05},     {"eta2", 2.05},
+            {"max_vel", 0.5},   {"variant", 5},    {"neighb_type", 2}, {"neighb_param", 4}};
+  }
   return {{"batch", 100}};
 }
 
@@ -337,9 +344,12 @@ OptimizerSpec parse_optimizer(const json& o) {
   spec.name = str(o, "name", spec.type == "nlopt" ? spec.algorithm : spec.type);
   if (spec.type == "random") {
     spec.population = integer(spec.options, "batch", 100);
-  } else if (spec.type != "nlopt") {
+  } else if (spec.type == "pso" || spec.type == "ssa") {
     spec.population = integer(spec.options, "population", 100);
     spec.iterations = integer(spec.options, "iterations", 200);
+  } else if (spec.type != "nlopt") {
+    spec.population = integer(spec.options, "population", 20);
+    spec.iterations = integer(spec.options, "iterations", 0);
   }
   return spec;
 }

@@ -452,8 +452,8 @@ void schema_issues(const json& job, Issues* out) {
 /// Which optimizer types a field applies to.
 const std::map<std::string, std::vector<std::string>>& optimizer_field_types() {
   static const std::map<std::string, std::vector<std::string>> m = {
-      {"population", {"pso", "ssa"}},
-      {"iterations", {"pso", "ssa"}},
+      {"population", {"pso", "ssa", "cmaes", "xnes", "sade", "pagmo_pso"}},
+      {"iterations", {"pso", "ssa", "cmaes", "xnes", "sade", "pagmo_pso"}},
       {"c1", {"pso"}},
       {"c2", {"pso"}},
       {"w_max", {"pso"}},
@@ -469,6 +469,14 @@ const std::map<std::string, std::vector<std::string>>& optimizer_field_types() {
       {"scout_fraction", {"ssa"}},
       {"safety_threshold", {"ssa"}},
       {"batch", {"random"}},
+      {"sigma0", {"cmaes", "xnes"}},
+      {"omega", {"pagmo_pso"}},
+      {"eta1", {"pagmo_pso"}},
+      {"eta2", {"pagmo_pso"}},
+      {"max_vel", {"pagmo_pso"}},
+      {"variant", {"pagmo_pso"}},
+      {"neighb_type", {"pagmo_pso"}},
+      {"neighb_param", {"pagmo_pso"}},
   };
   return m;
 }
@@ -702,15 +710,22 @@ void check_optimizers(const json& job, Issues* out) {
     const auto type = string_of(field(o, "type"));
     if (!type || !o.is_object()) continue;
     const auto& applies = optimizer_field_types();
-    const std::vector<std::string> types = {"pso", "nlopt", "ssa", "random"};
+    const std::vector<std::string> types = {"pso",   "nlopt", "ssa",  "random",
+                                            "cmaes", "xnes",  "sade", "pagmo_pso"};
     if (std::find(types.begin(), types.end(), *type) == types.end()) continue;
     for (auto it = o.begin(); it != o.end(); ++it) {
       auto a = applies.find(it.key());
       if (a == applies.end()) continue;
       if (std::find(a->second.begin(), a->second.end(), *type) == a->second.end()) {
-        out->add(op + "/" + escape_token(it.key()), "applies to optimizer type " +
-                                                        join(a->second, " and ") + " only, not " +
-                                                        json_quoted(*type));
+        // "pso only", "pso and random only", "pso, ssa, ... and pagmo_pso only".
+        const std::vector<std::string>& t = a->second;
+        const std::string list =
+            t.size() < 2
+                ? join(t, "")
+                : join(std::vector<std::string>(t.begin(), t.end() - 1), ", ") + " and " + t.back();
+        out->add(op + "/" + escape_token(it.key()), "applies to optimizer type" +
+                                                        std::string(t.size() > 1 ? "s " : " ") +
+                                                        list + " only, not " + json_quoted(*type));
       }
     }
     if (*type == "pso") {

@@ -19,6 +19,7 @@
 #include "results/files.hpp"
 #include "tuner/campaign.hpp"
 #include "tuner/metrics.hpp"
+#include "tuner/pagmo_optimizer.hpp"
 #include "tuner/paper_metrics.hpp"
 #include "tuner/rollout.hpp"
 
@@ -132,6 +133,17 @@ json scaled_job(const jobs::ExperimentSpec& spec, std::size_t i, double scale,
     } else if (type == "random") {
       const std::int64_t batch = o.value("batch", std::int64_t{100});
       if (batch > budget / 2) o["batch"] = std::max<std::int64_t>(1, budget / 2);
+    } else if (type == "cmaes" || type == "xnes" || type == "sade" || type == "pagmo_pso") {
+      using tuner::PagmoAlgorithm;
+      const PagmoAlgorithm a = type == "cmaes"  ? PagmoAlgorithm::kCmaes
+                               : type == "xnes" ? PagmoAlgorithm::kXnes
+                               : type == "sade" ? PagmoAlgorithm::kSade
+                                                : PagmoAlgorithm::kPsoGen;
+      const std::int64_t pop =
+          o.value("population", std::int64_t{tuner::PagmoOptions::default_population(a)});
+      if (pop > budget / 2)
+        o["population"] =
+            std::max<std::int64_t>(tuner::PagmoOptions::min_population(a), budget / 2);
     }
   }
   return job;
@@ -225,9 +237,12 @@ int run_experiment(const ExperimentOptions& opt) {
         params = r.best_params;
         so.tuning_cost = r.tuning_cost;
         so.evaluations = r.summary.evaluations;
+        so.untuned_cost = r.diagnostics ? r.diagnostics->default_tuning_cost : kNaN;
+        if (r.diagnostics) so.diagnostics = r.diagnostics->to_json();
       } else {
         params = ev.params_for(ev.initial_point());
         if (pb.rbf_fit != tuner::RbfFitMode::kNone) params = ev.fit_rbf(params, nullptr);
+        (void)ev.score(params, pb.scenarios, seed, tuner::kFinalScoreBatch, &so.untuned_cost);
       }
       so.gains = json::object();
       const auto& infos = ev.controller().parameters();

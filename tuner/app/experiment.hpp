@@ -40,6 +40,10 @@ struct ExperimentSeries {
 struct ExperimentSeedOutcome {
   std::uint64_t seed = 0;
   double tuning_cost = 0.0;  ///< NaN when not tuned
+  /// The variant's default values (its untuned gains) under the same objective and draws as
+  /// tuning_cost; for an untuned variant, the cost of the values it runs with.
+  double untuned_cost = 0.0;
+  nlohmann::json diagnostics;  ///< deployability diagnostics of the tuned gains (null: untuned)
   std::int64_t evaluations = 0;
   double wall_time_s = 0.0;
   nlohmann::json gains;  ///< tuned (or used) parameter values by name

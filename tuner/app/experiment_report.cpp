@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -457,6 +458,8 @@ json experiment_results_json(const ExperimentRun& run) {
       }
       seeds.push_back({{"seed", s.seed},
                        {"tuning_cost", num(s.tuning_cost)},
+                       {"untuned_cost", num(s.untuned_cost)},
+                       {"diagnostics", s.diagnostics},
                        {"evaluations", s.evaluations},
                        {"wall_time_s", s.wall_time_s},
                        {"gains", s.gains},
@@ -595,8 +598,7 @@ json write_experiment_report(const ExperimentRun& run, const std::string& folder
     claims_text << " With " << n_seeds << " seeds a side the exact test (no ties) reaches at "
                 << "best p = " << results::human(best_p, 3)
                 << ", when every seed of one variant beats every seed of the other; Holm over "
-                << tests << " claims asks p < " << results::human(needed, 3)
-                << " of the strongest"
+                << tests << " claims asks p < " << results::human(needed, 3) << " of the strongest"
                 << (best_p >= needed ? ": more seeds (--seeds) are needed to decide a claim "
                                        "between two tuned variants"
                                      : "")
@@ -611,27 +613,47 @@ json write_experiment_report(const ExperimentRun& run, const std::string& folder
   std::vector<std::vector<std::string>> run_rows;
   for (const auto& v : r["variants"]) {
     double wall = 0.0;
-    std::vector<double> costs;
+    std::vector<double> costs, untuned;
     std::set<std::string> failures;
+    std::map<std::string, int> flags;  // warning code -> seeds
+    int passed = 0, diagnosed = 0;
     for (const auto& s : v["seeds"]) {
       wall += s["wall_time_s"].get<double>();
       if (s["tuning_cost"].is_number()) costs.push_back(s["tuning_cost"].get<double>());
+      if (s["untuned_cost"].is_number()) untuned.push_back(s["untuned_cost"].get<double>());
+      if (s["diagnostics"].is_object()) {
+        ++diagnosed;
+        passed += s["diagnostics"].value("pass", false) ? 1 : 0;
+        std::set<std::string> codes;
+        for (const auto& f : s["diagnostics"]["flags"])
+          if (f["severity"] == "warning") codes.insert(f["code"].get<std::string>());
+        for (const auto& c : codes) ++flags[c];
+      }
       for (const auto& [name, sc] : s["scenarios"].items())
         if (sc["stop_reason"] != "completed")
           failures.insert(name + ": " + sc["stop_reason"].get<std::string>());
     }
     std::string fail_text;
     for (const auto& f : failures) fail_text += (fail_text.empty() ? "" : "; ") + f;
+    std::string deploy = "-";
+    if (diagnosed > 0) {
+      deploy = std::to_string(passed) + "/" + std::to_string(diagnosed) + " seeds pass";
+      for (const auto& [code, n] : flags)
+        deploy += "; " + code + " (" + std::to_string(n) + " seeds)";
+    }
     run_rows.push_back(
         {v["name"], v["tuned"].get<bool>() ? v["optimizer"].dump() : "not tuned (its values)",
          v["tuned"].get<bool>() ? std::to_string(v["budget"].get<std::int64_t>()) : "-",
-         costs.empty() ? "-" : h(results::median(costs)), h(wall),
+         untuned.empty() ? "-" : h(results::median(untuned)),
+         costs.empty() ? "-" : h(results::median(costs)), deploy, h(wall),
          fail_text.empty() ? "none" : fail_text});
   }
   const std::vector<std::string> run_head = {"variant",
                                              "optimizer (as run)",
                                              "evaluations per seed",
-                                             "tuning cost (median)",
+                                             "untuned cost (median)",
+                                             "tuned cost (median)",
+                                             "deployability of the tuned gains",
                                              "wall time, all seeds (s)",
                                              "rollouts stopped early"};
   std::vector<std::vector<std::string>> choice_rows;

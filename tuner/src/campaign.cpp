@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "tuner/nlopt_optimizer.hpp"
+#include "tuner/pagmo_optimizer.hpp"
 #include "tuner/pso.hpp"
 #include "tuner/random_search.hpp"
 #include "tuner/ssa.hpp"
@@ -182,8 +183,50 @@ std::unique_ptr<Optimizer> make_optimizer(const OptimizerSpec& spec, const Bound
     require_valid(o, "random");
     return std::make_unique<RandomSearch>(bounds, o);
   }
+  const std::pair<const char*, PagmoAlgorithm> pagmo_types[] = {
+      {"cmaes", PagmoAlgorithm::kCmaes},
+      {"xnes", PagmoAlgorithm::kXnes},
+      {"sade", PagmoAlgorithm::kSade},
+      {"pagmo_pso", PagmoAlgorithm::kPsoGen}};
+  for (const auto& [type, algorithm] : pagmo_types) {
+    if (spec.type != type) continue;
+    PagmoOptions o;
+    o.algorithm = algorithm;
+    o.population = PagmoOptions::default_population(algorithm);
+    r.get("population", &o.population);
+    int iterations = -1;
+    r.get("iterations", &iterations);
+    r.get("target_cost", &o.target_cost);
+    if (algorithm == PagmoAlgorithm::kCmaes || algorithm == PagmoAlgorithm::kXnes)
+      r.get("sigma0", &o.sigma0);
+    if (algorithm == PagmoAlgorithm::kPsoGen) {
+      r.get("omega", &o.omega);
+      r.get("eta1", &o.eta1);
+      r.get("eta2", &o.eta2);
+      r.get("max_vel", &o.max_vel);
+      r.get("variant", &o.variant);
+      r.get("neighb_type", &o.neighb_type);
+      r.get("neighb_param", &o.neighb_param);
+    }
+    r.check_unknown();
+    // Generations: as given, else as many as the budget allows.
+    o.max_iterations = iterations > 0 ? iterations : 0;
+    o.max_evaluations = budget;
+    o.seed = seed;
+    o.run_index = run_index;
+    if (initial_point.size() == bounds.dimension()) o.initial_point = initial_point;
+    require_valid(o, spec.type);
+    try {
+      return std::make_unique<PagmoOptimizer>(bounds, o);
+    } catch (const std::invalid_argument& e) {
+      // What only pagmo itself checks (a trial generation), named like the options above.
+      const std::string what = e.what();
+      if (what.rfind("population:", 0) == 0) throw std::invalid_argument(spec.type + "." + what);
+      throw;
+    }
+  }
   throw std::invalid_argument("type: unknown optimizer \"" + spec.type +
-                              "\"; allowed: pso, nlopt, ssa, random");
+                              "\"; allowed: pso, nlopt, ssa, random, cmaes, xnes, sade, pagmo_pso");
 }
 
 RunResult run_tuning(Evaluator& ev, const OptimizerSpec& spec, std::uint64_t seed,

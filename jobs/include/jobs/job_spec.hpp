@@ -125,10 +125,11 @@ struct ObjectiveSpec {
 /// One optimizer: typed common fields plus every option of its type (defaults filled) as JSON
 /// (the keys of the job format, e.g. "c1", "velocity_clamp", "xtol_rel", "batch").
 struct OptimizerSpec {
-  std::string type;       ///< "pso", "nlopt", "ssa", "random"
-  std::string name;       ///< unique label; default algorithm (nlopt) or type
-  int population = 0;     ///< pso / ssa population, random batch; 0 for nlopt
-  int iterations = 0;     ///< pso / ssa; 0 otherwise
+  /// "pso", "nlopt", "ssa", "random", or pagmo2's "cmaes", "xnes", "sade", "pagmo_pso"
+  std::string type;
+  std::string name;    ///< unique label; default algorithm (nlopt) or type
+  int population = 0;  ///< pso / ssa / pagmo population, random batch; 0 for nlopt
+  int iterations = 0;  ///< pso / ssa; pagmo types when given (0: the budget decides); 0 otherwise
   std::string algorithm;  ///< nlopt only
   nlohmann::json options = nlohmann::json::object();
 };

@@ -29,8 +29,9 @@
 
 namespace tuner {
 
-/// An optimizer of a campaign: type ("pso", "nlopt", "ssa", "random"), a label unique in the
-/// campaign, and its options as JSON (fields per docs/optimizers.md; unknown fields rejected).
+/// An optimizer of a campaign: type ("pso", "nlopt", "ssa", "random", and pagmo2's "cmaes",
+/// "xnes", "sade", "pagmo_pso"), a label unique in the campaign, and its options as JSON (fields
+/// per docs/optimizers.md; unknown fields rejected).
 struct OptimizerSpec {
   std::string type = "pso";
   std::string label;  ///< default: type, or the NLopt algorithm name

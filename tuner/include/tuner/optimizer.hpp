@@ -1,4 +1,4 @@
-// Common ask/tell interface of every gain optimizer (PSO, SSA, random search, NLopt).
+// Common ask/tell interface of every gain optimizer (PSO, SSA, random search, NLopt, pagmo2).
 //
 // The split follows pagmo2's problem/algorithm idea with explicit state (STYLE.md, principle
 // 3): the optimizer never calls the cost function. The driver asks for a batch of candidates,
@@ -191,7 +191,7 @@ struct Summary {
   std::string message;
   std::int64_t evaluations = 0;  ///< candidates told so far
   /// PSO: swarm batches incl. the initial one; SSA: update iterations; random search:
-  /// batches; NLopt: evaluations.
+  /// batches; NLopt: evaluations; pagmo2: generations after the initial population.
   int iterations = 0;
   std::int64_t batches = 0;  ///< tell() calls so far
   double wall_time_s = 0.0;  ///< from the first ask() to the last tell(), over resumes
