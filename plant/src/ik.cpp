@@ -124,6 +124,8 @@ IkResult solve_ik(const Model& model, const Eigen::Vector3d& target,
                   const Eigen::VectorXd& q_initial, const IkOptions& opt) {
   const int n = model.num_links();
   check_size("solve_ik: q_initial", q_initial.size(), n);
+  if (!target.allFinite() || !q_initial.allFinite())
+    throw std::invalid_argument("solve_ik: the target and the start must be finite");
   std::string why;
   if (!opt.IsValid(&why)) throw std::invalid_argument("solve_ik: " + why);
   const std::array<bool, 3> axes = opt.axes ? *opt.axes : arm_task_axes(model);

@@ -209,7 +209,11 @@ ArmJointReference::ArmJointReference(const Model& model, const ArmTask& task,
     const double t = s * dt;
     Eigen::Vector3d p, v, a;
     task.sample(t, &p, &v, &a);
-    const IkResult r = solve_ik(model, p, q, ik);
+    // The first point may restart from other configurations; the later ones follow the
+    // previous solution only, so the reference never jumps to another branch (elbow flip).
+    IkOptions step_ik = ik;
+    if (s > 0) step_ik.restarts = 0;
+    const IkResult r = solve_ik(model, p, q, step_ik);
     if (r.status != IkStatus::kConverged) {
       throw std::runtime_error("arm task point at t = " + std::to_string(t) + " s: IK " +
                                to_string(r.status) + (r.message.empty() ? "" : ": " + r.message));
@@ -220,10 +224,10 @@ ArmJointReference::ArmJointReference(const Model& model, const ArmTask& task,
     for (int k = 0; k < 3; ++k)
       if (!axes[static_cast<size_t>(k)] && std::abs(reached(k) - p(k)) > 1e-9)
         throw std::runtime_error(
-            "arm task point at t = " + std::to_string(t) + " s: the arm is planar (every joint " +
-            "axis parallel to z of {0}) and its end effector stays at " + "xyz"[k] + " = " +
-            std::to_string(reached(k)) + " m, but the task point has " + "xyz"[k] + " = " +
-            std::to_string(p(k)) + " m");
+            "arm task point at t = " + std::to_string(t) + " s: the IK's task axes leave out " +
+            "xyz"[k] + (ik.axes ? "" : " (a planar arm: every joint axis parallel to z of {0})") +
+            " and the end effector stays at " + "xyz"[k] + " = " + std::to_string(reached(k)) +
+            " m, but the task point has " + "xyz"[k] + " = " + std::to_string(p(k)) + " m");
     const Eigen::MatrixXd J6 = arm_jacobian(model, q);
     Eigen::MatrixXd J(m, n_);
     Eigen::VectorXd vt(m), at(m);

@@ -66,6 +66,27 @@ p.stdin.close()
 assert p.wait() == 0
 PY
 echo "evaluate: 7 candidates piped together are one parallel batch, identical to one at a time; interactive answers arrive at once"
+# A candidate inside the bounds that the controller refuses (Oustaloup on the seed surface needs
+# alpha < 1) is an error line; the candidates beside it in its batch are still scored.
+python3 - "$JOB" "$folder/result.json" "$tmp/oust.json" "$tmp/oust.jsonl" <<'PY'
+import json, sys
+job = json.load(open(sys.argv[1]))
+job["controller"]["settings"].update({"fractional": {"method": "oustaloup"}, "surface": "seed"})
+json.dump(job, open(sys.argv[3], "w"))
+best = json.load(open(sys.argv[2]))["runs"][0]["best_tuned"]
+with open(sys.argv[4], "w") as f:
+    for alpha in (0.5, 1.0, 0.6):
+        print(json.dumps(dict(best, alpha=alpha)), file=f)
+PY
+"$TUNER" evaluate "$tmp/oust.json" < "$tmp/oust.jsonl" > "$tmp/oust.out" 2> /dev/null
+python3 - "$tmp/oust.out" <<'PY'
+import json, sys
+out = [json.loads(l) for l in open(sys.argv[1])]
+assert [o["line"] for o in out] == [1, 2, 3], out
+assert "cost" in out[0] and "cost" in out[2], out
+assert "needs alpha < 1" in out[1]["error"], out[1]
+print("evaluate: a candidate the controller refuses is an error line; its batch is still scored")
+PY
 echo '{"optimizers": [{"type": "pso", "population": 1}]}' > "$tmp/bad.json"
 set +e
 "$TUNER" evaluate "$tmp/bad.json" < /dev/null > /dev/null 2> "$tmp/bad.err"

@@ -162,7 +162,7 @@ for g in groups:
             verdict.append(f"paper's {cl['direction']} is {cl['best']}, ours is {best or 'undefined'}")
     if not verdict:
         verdict.append("paper gives no ordering" if len(members) > 1 else "one variant: no ordering")
-    expected_verdict["; ".join(verdict)] = None
+    expected_verdict[g] = "; ".join(verdict)
     # The claimed pairs (lower, higher) the report must test: the paper's full ordering, else
     # its best against every other variant; none when ours are round-off.
     claimed = set()
@@ -210,9 +210,9 @@ for o, t, verdict in all_tests:
     key = (o["scenario"], o["metric"])
     summary.setdefault(key, [0, 0, 0])[["reproduced", "reversed"].index(want) if want in ("reproduced", "reversed") else 2] += 1
 for o in res["orderings"]:
-    base = o["verdict"].split("; tested: ")[0]
-    assert base in expected_verdict, (o["verdict"], list(expected_verdict))
     key = (o["scenario"], o["metric"])
+    base = o["verdict"].split("; tested: ")[0]
+    assert base == expected_verdict[key], (key, o["verdict"], expected_verdict[key])
     if key in summary:
         r_, v_, u_ = summary[key]
         assert o["verdict"] == base + f"; tested: {r_} reproduced, {v_} reversed, {u_} not decided (Mann-Whitney, Holm, p < 0.05)", o["verdict"]

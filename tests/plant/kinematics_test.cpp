@@ -257,7 +257,8 @@ TEST(ArmJointReference, SpatialArmHoldsItsPointInThreeAxesAndAPlanarArmRefusesZ)
     const ArmJointReference bad(planar, hold, guess, 0.5, 1.0);
     FAIL() << "expected std::runtime_error";
   } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("the arm is planar"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("leave out z (a planar arm"), std::string::npos)
+        << e.what();
     EXPECT_NE(std::string(e.what()).find("z = 0.150000 m"), std::string::npos) << e.what();
   }
 }

@@ -153,7 +153,10 @@ int run_evaluate(const EvaluateOptions& o) {
       out[l] = {{"line", ++n}};
       if (lines[l].find_first_not_of(" \t\r") == std::string::npos) continue;
       try {
-        params.push_back(ev.params_for(candidate(json::parse(lines[l]), ev)));
+        controllers::Params p = ev.params_for(candidate(json::parse(lines[l]), ev));
+        std::string why;  // within the bounds, but a combination the controller refuses
+        if (!ev.controller().IsValid(p, &why)) throw std::invalid_argument(why);
+        params.push_back(std::move(p));
         which.push_back(l);
       } catch (const json::parse_error& e) {
         out[l]["error"] = std::string("malformed JSON: ") + e.what();

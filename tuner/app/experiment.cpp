@@ -111,9 +111,10 @@ std::map<std::string, double> rollout_metrics(const jobs::ExperimentSpec& spec,
 }
 
 // Budget-scaled job of a variant: budget x scale, at least kMinScaledBudget (the same for every
-// variant); a PSO / SSA population (random-search batch) larger than half the scaled budget is
-// reduced to it, so that at least two iterations run (SSA needs 3 sparrows at least).
-constexpr std::int64_t kMinScaledBudget = 6;
+// variant); a PSO / SSA / pagmo population (random-search batch) larger than half the scaled
+// budget is reduced to it, so that at least two iterations run. The floor is twice the largest
+// smallest population of any optimizer (pagmo's SADE: 7).
+constexpr std::int64_t kMinScaledBudget = 14;
 json scaled_job(const jobs::ExperimentSpec& spec, std::size_t i, double scale,
                 std::int64_t* full_budget) {
   json job = spec.variant_job(i);

@@ -584,26 +584,33 @@ json write_experiment_report(const ExperimentRun& run, const std::string& folder
   }
   std::ostringstream claims_text;
   const int tests = reproduced + reversed + undecided;
+  int tested = 0;  // claims with a p-value: the Holm family
+  for (const auto& o : r["orderings"])
+    for (const auto& t : o["tests"]) tested += t["p"].is_number() ? 1 : 0;
   const size_t n_seeds = run.seeds.size();
   claims_text << "Of the paper's " << tests << " ordering claims (pairs of variants it orders on "
               << "one scenario and metric), our numbers support " << reproduced << ", contradict "
               << reversed << " and cannot decide " << undecided
-              << " (two-sided Mann-Whitney U on the per-seed values, Holm-corrected over all "
-              << tests << " claims, p < 0.05).";
-  if (tests > 0 && n_seeds > 0) {
-    // The smallest two-sided exact p with n seeds a side: 2 / C(2n, n).
-    double comb = 1.0;
-    for (size_t k = 1; k <= n_seeds; ++k) comb = comb * static_cast<double>(n_seeds + k) / k;
-    const double best_p = 2.0 / comb, needed = kAlpha / tests;
-    claims_text << " With " << n_seeds << " seeds a side the exact test (no ties) reaches at "
-                << "best p = " << results::human(best_p, 3)
-                << ", when every seed of one variant beats every seed of the other; Holm over "
-                << tests << " claims asks p < " << results::human(needed, 3) << " of the strongest"
+              << " (two-sided Mann-Whitney U on the per-seed values, Holm-corrected over the "
+              << tested << " claims with values, p < 0.05).";
+  if (tested > 0 && n_seeds > 0) {
+    // The smallest p the test gives two fully separated samples of this size without ties.
+    std::vector<double> low, high;
+    for (size_t k = 0; k < n_seeds; ++k) {
+      low.push_back(static_cast<double>(k));
+      high.push_back(static_cast<double>(n_seeds + k));
+    }
+    const double best_p = results::mann_whitney_u(low, high).p_value, needed = kAlpha / tested;
+    claims_text << " With " << n_seeds
+                << " seeds a side the test reaches at best p = " << results::human(best_p, 3)
+                << " without ties, when every seed of one variant beats every seed of the other; "
+                   "Holm over "
+                << tested << " claims asks p < " << results::human(needed, 3) << " of the strongest"
                 << (best_p >= needed ? ": more seeds (--seeds) are needed to decide a claim "
                                        "between two tuned variants"
                                      : "")
-                << ". An untuned variant's values can be identical on every seed (ties: the "
-                   "normal approximation).";
+                << ". An untuned variant's values can be identical on every seed; such ties "
+                   "use the normal approximation, whose p can be lower.";
   }
   if (round_off_groups > 0)
     claims_text << " " << round_off_groups

@@ -220,7 +220,8 @@ PreparedBatch Evaluator::prepare_batch(const Eigen::MatrixXd& X, std::uint64_t r
                                 " values for " + std::to_string(X.cols()) + " candidates");
   if (prune_above != nullptr && (prune_above->array() < kInf).any()) {
     b.thresholds.assign(prune_above->data(), prune_above->data() + prune_above->size());
-    b.costs.assign(static_cast<size_t>(b.candidates), 0.0);
+    // NaN until run_pairs writes it: evaluate() checks that every candidate was costed.
+    b.costs.assign(static_cast<size_t>(b.candidates), std::numeric_limits<double>::quiet_NaN());
     // Candidates two at a time (bounded_cost_pair(): each outcome as bounded_cost() alone),
     // unless that would leave threads idle (fewer than two candidates per thread).
     const int group = b.candidates >= 2 * threads_used_ * processes() ? 2 : 1;
@@ -327,6 +328,9 @@ void Evaluator::run_pairs(PreparedBatch& b, const std::function<bool(int*, int*)
     };
     while (take(&k0, &k1)) {
       if (b.prunes()) {
+        if (k0 % b.scenarios != 0 || (k1 % b.scenarios != 0 && k1 != b.pairs()))
+          throw std::logic_error("run_pairs: a pruning batch takes whole candidates, got pairs " +
+                                 std::to_string(k0) + " to " + std::to_string(k1));
         bounded(k0 / b.scenarios, k1 / b.scenarios);
         continue;
       }
@@ -401,6 +405,10 @@ void Evaluator::evaluate(const Eigen::MatrixXd& X, std::uint64_t run, std::uint6
   };
   std::vector<RolloutResult> results(static_cast<size_t>(prepared.pairs()));
   executor_->execute(*this, X, prepared, results);
+  for (size_t i = 0; i < prepared.costs.size(); ++i)
+    if (std::isnan(prepared.costs[i]))
+      throw std::logic_error("evaluate: the executor returned no cost for candidate " +
+                             std::to_string(i) + " of a pruning batch");
   std::vector<double> per(static_cast<size_t>(ns));
   for (int i = 0; i < n; ++i) {
     for (int s = 0; s < ns; ++s) {

@@ -4,8 +4,13 @@
 // spreads the pairs over MPI ranks.
 //
 // Contract of execute(): on return, results[k] holds Evaluator::run_pairs' result of pair k for
-// every k < batch.pairs(). Every pair is independent and keyed by its index, so which thread or
-// process ran it, and in which order results arrived, never changes a number.
+// every k < batch.pairs(), and in a pruning batch (batch.prunes()) batch.costs[i] holds
+// candidate i's cost from the run_pairs call that ran it. Ranges handed to run_pairs are
+// multiples of batch.unit starting at multiples of it (in a pruning batch: whole candidates;
+// run_pairs throws std::logic_error otherwise), and an executor that prepares the batch again
+// elsewhere passes it the same thresholds. Every range is independent and keyed by its indices,
+// so which thread or process ran it, and in which order results arrived, never changes a
+// number.
 //
 // Thread safety: execute() is called by the thread that drives the Evaluator, one batch at a
 // time.
