@@ -3,8 +3,10 @@
 // targets, base kinematics against the constraint equations.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <iostream>
+#include <vector>
 
 #include "common/random.hpp"
 #include "plant/ik.hpp"
@@ -48,21 +50,28 @@ TEST(Kinematics, JacobianFirstColumnIsSeedEquation13) {
   EXPECT_NEAR(J(1, 0), 0.30 * c1 + 0.25 * c12 + 0.15 * c123, kClosedFormTol);
 }
 
-Model spatial_arm() {
+// A DH arm of unit-mass links (inertia 0.01 kg m^2) on the default base: rows {a, alpha, d}.
+Model dh_arm(const std::vector<std::array<double, 3>>& rows) {
   ModelDescription d = default_description();
   d.links.clear();
-  const double a[5] = {0.1, 0.3, 0.25, 0.0, 0.1}, al[5] = {M_PI / 2, 0, 0, M_PI / 2, -M_PI / 2},
-               dd[5] = {0.2, 0, 0, 0.15, 0.05};
-  for (int i = 0; i < 5; ++i) {
+  for (const auto& [a, alpha, dd] : rows) {
     DhLink l;
-    l.a = a[i];
-    l.alpha = al[i];
-    l.d = dd[i];
+    l.a = a;
+    l.alpha = alpha;
+    l.d = dd;
     l.mass = 1.0;
     l.inertia = Eigen::Matrix3d::Identity() * 0.01;
     d.links.push_back(l);
   }
   return Model(d);
+}
+
+Model spatial_arm() {
+  return dh_arm({{0.1, M_PI / 2, 0.2},
+                 {0.3, 0.0, 0.0},
+                 {0.25, 0.0, 0.0},
+                 {0.0, M_PI / 2, 0.15},
+                 {0.1, -M_PI / 2, 0.05}});
 }
 
 TEST(Kinematics, JacobianMatchesFiniteDifferenceOfForwardKinematics) {
@@ -157,19 +166,7 @@ TEST(InverseKinematics, SingularStartStaysBounded) {
 // A 3-link spatial arm: the first joint turns about the vertical, the other two in the plane
 // it carries (alpha_1 = pi/2, d_1 = 0.2 m).
 Model spatial_three_link_arm() {
-  ModelDescription d = default_description();
-  d.links.clear();
-  const double a[3] = {0.0, 0.3, 0.25}, al[3] = {M_PI / 2, 0, 0}, dd[3] = {0.2, 0, 0};
-  for (int i = 0; i < 3; ++i) {
-    DhLink l;
-    l.a = a[i];
-    l.alpha = al[i];
-    l.d = dd[i];
-    l.mass = 1.0;
-    l.inertia = Eigen::Matrix3d::Identity() * 0.01;
-    d.links.push_back(l);
-  }
-  return Model(d);
+  return dh_arm({{0.0, M_PI / 2, 0.2}, {0.3, 0.0, 0.0}, {0.25, 0.0, 0.0}});
 }
 
 TEST(InverseKinematics, TaskAxesFollowTheArm) {
