@@ -146,12 +146,13 @@ int run_evaluate(const EvaluateOptions& o) {
   std::vector<std::string> lines;
   long n = 0, batches = 0, scored = 0;
   while (input.next(&lines)) {
-    std::vector<json> out(lines.size());
+    std::vector<json> out(lines.size());  // null for a blank line: no answer
     std::vector<controllers::Params> params;
     std::vector<size_t> which;  // line of each parameter set
     for (size_t l = 0; l < lines.size(); ++l) {
-      out[l] = {{"line", ++n}};
+      ++n;
       if (lines[l].find_first_not_of(" \t\r") == std::string::npos) continue;
+      out[l] = {{"line", n}};
       try {
         controllers::Params p = ev.params_for(candidate(json::parse(lines[l]), ev));
         std::string why;  // within the bounds, but a combination the controller refuses
@@ -184,10 +185,9 @@ int run_evaluate(const EvaluateOptions& o) {
         }
       }
     }
-    for (size_t l = 0; l < lines.size(); ++l) {
-      if (lines[l].find_first_not_of(" \t\r") == std::string::npos) continue;
-      std::cout << out[l].dump(-1, ' ', false, json::error_handler_t::replace) << "\n";
-    }
+    for (const json& answer : out)
+      if (!answer.is_null())
+        std::cout << answer.dump(-1, ' ', false, json::error_handler_t::replace) << "\n";
     std::cout << std::flush;
   }
   std::cerr << "tuner evaluate: " << scored << " candidates scored in " << batches << " batches\n";
