@@ -9,7 +9,7 @@ PACKAGES=(
   libeigen3-dev libnlopt-cxx-dev libceres-dev libtbb-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev libpagmo-dev
   libcli11-dev libsqlitecpp-dev libsqlite3-dev libcpp-httplib-dev libspdlog-dev libfmt-dev
-  libvalijson-dev
+  libvalijson-dev liburdfdom-dev
   clang-14 libclang-rt-14-dev
   libopenmpi-dev openmpi-bin
   chromium

@@ -87,15 +87,20 @@ void full_mass_matrix(const Model& model, const VecQS<S>& q, MatQS<S>& M, VecQS<
     std::array<Mat3<S>, kMaxArmLinks + 1> R;
     std::array<Vec3<S>, kMaxArmLinks + 1> o;
     VecQS<S> qarm = q.segment(qa, n);
-    detail::arm_frames<S>(model, qarm.data(), R.data(), o.data());
+    std::array<Vec3<S>, kMaxArmLinks> z, p;
+    detail::arm_frames<S>(model, qarm.data(), R.data(), o.data(), z.data(), p.data());
     for (int i = 0; i < n; ++i) {
-      const DhLink& l = model.link(i);
+      const Link& l = model.link(i);
       const Vec3<S> c = o[i + 1] + R[i + 1] * l.com.cast<S>();
       base_columns(c, Jv, Jw);
       for (int j = 0; j <= i; ++j) {
-        const Vec3<S> z = R[j].col(2);
-        Jv.col(qa + j) = Rz * z.cross(Vec3<S>(c - o[j]));
-        Jw.col(qa + j) = Rz * z;
+        if (model.link(j).type == JointType::prismatic) {
+          Jv.col(qa + j) = Rz * z[j];
+          Jw.col(qa + j).setZero();
+        } else {
+          Jv.col(qa + j) = Rz * z[j].cross(Vec3<S>(c - p[j]));
+          Jw.col(qa + j) = Rz * z[j];
+        }
       }
       const Mat3<S> Rw = Rz * R[i + 1];
       add_body(M, G, l.mass, g, Jv, Jw, Mat3<S>(Rw * l.inertia.cast<S>() * Rw.transpose()));

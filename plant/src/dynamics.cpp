@@ -74,14 +74,18 @@ struct Lanes {
   V3T<S> o(int k) const {
     return get3([k](const Model&, const Data& d) -> const Vec3& { return d.o[k]; });
   }
-  V3T<S> z(int k) const {  // joint axis k: third column of R_k
-    if constexpr (kLanes<S> == 1) {
-      return column(data[0]->R[k], 2);
-    } else {
-      const Mat3 &a = data[0]->R[k], &b = data[1]->R[k];
-      return {S::of(a(0, 2), b(0, 2)), S::of(a(1, 2), b(1, 2)), S::of(a(2, 2), b(2, 2))};
-    }
+  V3T<S> z(int k) const {  // unit axis of joint k
+    return get3([k](const Model&, const Data& d) -> const Vec3& { return d.axis[k]; });
   }
+  V3T<S> pivot(int k) const {  // a point on the axis of joint k
+    return get3([k](const Model&, const Data& d) -> const Vec3& { return d.pivot[k]; });
+  }
+  /// The point the chain recursion goes to after joint k: the next joint's pivot, or the last
+  /// link frame's origin.
+  V3T<S> next_point(int k) const {
+    return k + 1 < structure().num_links() ? pivot(k + 1) : o(k + 1);
+  }
+  bool prismatic(int k) const { return structure().link(k).type == JointType::prismatic; }
   V3T<S> com(int k) const {
     return get3([k](const Model&, const Data& d) -> const Vec3& { return d.com[k]; });
   }
@@ -154,17 +158,18 @@ inline void merge(Composite<S>& a, const Composite<S>& b) {
 // Mbar (nv x nv, column-major into M) of every lane, assuming arm_kinematics() has filled its
 // data. Seed eq. 16 in eta, evaluated by the composite-rigid-body algorithm: for the unit
 // motion of joint k only the subtree of links k..n moves, as one rigid body with the composite
-// inertia (m_k, c_k, I_k); the wrench it needs, f_k = m_k z_k x (c_k - o_k) and n_k = I_k z_k
-// about c_k, projected on the axis of joint j <= k gives M_jk = z_j . (n_k + (c_k - o_j) x f_k).
-// The base moves the whole robot with the twist (v along x_B, w about z_B), mapped to the wheel
-// rates by (kv, kw).
+// inertia (m_k, c_k, I_k). The wrench it needs about c_k is, for a revolute joint (axis z_k
+// through p_k), f_k = m_k z_k x (c_k - p_k) and n_k = I_k z_k; for a prismatic joint,
+// f_k = m_k z_k and n_k = 0. Projected on joint j <= k it gives M_jk = z_j . (n_k + (c_k - p_j)
+// x f_k) (revolute j) or z_j . f_k (prismatic j). The base moves the whole robot with the
+// twist (v along x_B, w about z_B), mapped to the wheel rates by (kv, kw).
 template <typename S>
 void mass_matrix_from_kinematics(const Lanes<S>& L, S* M) {
   const Model& model = L.structure();
   const int nv = model.nv(), n = model.num_links(), va = model.arm_v_offset();
   auto Mbar = [M, nv](int i, int j) -> S& { return M[j * nv + i]; };
   std::array<Composite<S>, kMaxArmLinks + 1> sub;  // sub[k]: links k..n-1 (0-based)
-  std::array<V3T<S>, kMaxArmLinks> f, nn, z, o;
+  std::array<V3T<S>, kMaxArmLinks> f, nn, z, p;
   for (int k = n - 1; k >= 0; --k) {
     Composite<S> body{L.link_mass(k), L.com(k), L.inertia(k)};
     if (k + 1 < n) merge(body, sub[k + 1]);
@@ -172,11 +177,17 @@ void mass_matrix_from_kinematics(const Lanes<S>& L, S* M) {
   }
   for (int k = 0; k < n; ++k) {
     z[k] = L.z(k);
-    o[k] = L.o(k);
-    f[k] = sub[k].m * cross(z[k], sub[k].c - o[k]);
-    nn[k] = sub[k].I * z[k];
+    p[k] = L.pivot(k);
+    if (L.prismatic(k)) {
+      f[k] = sub[k].m * z[k];
+      nn[k] = V3T<S>{0.0, 0.0, 0.0};
+    } else {
+      f[k] = sub[k].m * cross(z[k], sub[k].c - p[k]);
+      nn[k] = sub[k].I * z[k];
+    }
     for (int j = 0; j <= k; ++j) {
-      const S e = dot(z[j], nn[k] + cross(sub[k].c - o[j], f[k]));
+      const S e =
+          L.prismatic(j) ? dot(z[j], f[k]) : dot(z[j], nn[k] + cross(sub[k].c - p[j], f[k]));
       Mbar(va + j, va + k) = e;
       Mbar(va + k, va + j) = e;
     }
@@ -254,42 +265,51 @@ void rnea_from_kinematics(const Lanes<S>& L, const S* eta, const std::type_ident
     }
   }
   if (n > 0) {
-    // Forward pass: angular velocity/acceleration and CoM accelerations of every link.
-    std::array<V3T<S>, kMaxArmLinks> F, N, c, z;
-    std::array<V3T<S>, kMaxArmLinks + 1> o;
-    o[0] = L.o(0);
-    V3T<S> om{0.0, 0.0, w}, dom{0.0, 0.0, wd}, a = point_acc(o[0]);
+    // Forward pass: angular velocity/acceleration and CoM accelerations of every link. a is
+    // the acceleration of the chain's current point: joint i's pivot p[i] (a point of link
+    // i-1), then next[i] (the next pivot, a point of link i). A prismatic joint keeps the
+    // angular motion and adds its Coriolis and sliding terms 2 omega x z qd + z qdd.
+    std::array<V3T<S>, kMaxArmLinks> F, N, c, z, p, next;
+    p[0] = L.pivot(0);
+    V3T<S> om{0.0, 0.0, w}, dom{0.0, 0.0, wd}, a = point_acc(p[0]);
     for (int i = 0; i < n; ++i) {
       z[i] = L.z(i);
-      o[i + 1] = L.o(i + 1);
+      next[i] = L.next_point(i);
+      if (i + 1 < n) p[i + 1] = next[i];
       c[i] = L.com(i);
       const S qd = eta[va + i];
-      if (kAccel) {
-        dom += acc(va + i) * z[i] + qd * cross(om, z[i]);
+      if (L.prismatic(i)) {
+        a += S(2.0) * qd * cross(om, z[i]);
+        if (kAccel) a += acc(va + i) * z[i];
       } else {
-        dom += qd * cross(om, z[i]);
+        if (kAccel) {
+          dom += acc(va + i) * z[i] + qd * cross(om, z[i]);
+        } else {
+          dom += qd * cross(om, z[i]);
+        }
+        om += qd * z[i];
       }
-      om += qd * z[i];
       // omega x (omega x r) = omega (omega . r) - r |omega|^2 (fewer operations than two cross
       // products).
       const S om2 = dot(om, om);
-      const V3T<S> r = o[i + 1] - o[i];
+      const V3T<S> r = next[i] - p[i];
       a = a + cross(dom, r) + dot(om, r) * om - om2 * r;
-      const V3T<S> rc = c[i] - o[i + 1];
+      const V3T<S> rc = c[i] - next[i];
       const V3T<S> ac = a + cross(dom, rc) + dot(om, rc) * om - om2 * rc;
       const Sym3T<S> I = L.inertia(i);
       F[i] = L.link_mass(i) * ac;
       N[i] = I * dom + cross(om, I * om);
     }
-    // Backward pass: wrench of links i..n about joint i's origin o[i].
+    // Backward pass: wrench of links i..n about joint i's pivot p[i], projected on its axis
+    // (a moment for a revolute joint, a force for a prismatic one).
     V3T<S> f{0.0, 0.0, 0.0}, nn{0.0, 0.0, 0.0};
     for (int i = n - 1; i >= 0; --i) {
-      nn = nn + N[i] + cross(c[i] - o[i], F[i]) + cross(o[i + 1] - o[i], f);
+      nn = nn + N[i] + cross(c[i] - p[i], F[i]) + cross(next[i] - p[i], f);
       f += F[i];
-      out[va + i] = dot(nn, z[i]);
+      out[va + i] = L.prismatic(i) ? dot(f, z[i]) : dot(nn, z[i]);
     }
     Fx += f.x;
-    Nz += nn.z + o[0].x * f.y - o[0].y * f.x;
+    Nz += nn.z + p[0].x * f.y - p[0].y * f.x;
   }
   if (!model.fixed_base()) {
     out[0] = br.kv * Fx + br.kw * Nz + spin[0];
@@ -373,6 +393,12 @@ void solve_accelerations(const Lanes<S>& L, const S* M, const S* eta, const S* t
     x[i] = ta - tf + tau_external[i] - x[i];
   }
   ldlt_solve_dispatch<kFactor>(nv, M, M_factor, x, std::make_integer_sequence<int, kMaxV>{});
+}
+
+bool same_joint_types(const Model& a, const Model& b) {
+  for (int i = 0; i < a.num_links(); ++i)
+    if (a.link(i).type != b.link(i).type) return false;
+  return true;
 }
 
 Lanes<double> one_lane(const Model& model, const Data& data) {
@@ -460,7 +486,8 @@ void forward_dynamics_pair(const std::array<DynamicsLane, 2>& lanes) {
     const DynamicsLane& d = lanes[static_cast<std::size_t>(l)];
     const Model& m = *d.model;
     if (m.nq() != m0.nq() || m.nv() != nv || m.num_links() != m0.num_links() ||
-        m.fixed_base() != m0.fixed_base() || m.arm_v_offset() != m0.arm_v_offset()) {
+        m.fixed_base() != m0.fixed_base() || m.arm_v_offset() != m0.arm_v_offset() ||
+        !same_joint_types(m, m0)) {
       throw std::invalid_argument(
           "forward_dynamics_pair: the two lanes' models differ in structure (nq " +
           std::to_string(m0.nq()) + " and " + std::to_string(m.nq()) + ", links " +
@@ -515,8 +542,12 @@ void end_effector_force(const Model& model, Data& data, const VecQ& q, const Vec
   const Vec3 F = Rwb.transpose() * force_world;
   const Vec3 p = data.o[n];
   if (!model.fixed_base()) base_point_wheel_forces(base_rates(model), p, F, Q);
-  // Joint j: Jv column z_j x (p - o_j).
-  for (int j = 0; j < n; ++j) Q(va + j) = data.R[j].col(2).cross(p - data.o[j]).dot(F);
+  // Joint j: Jv column z_j x (p - p_j) (revolute) or z_j (prismatic).
+  for (int j = 0; j < n; ++j) {
+    const Vec3& z = data.axis[j];
+    Q(va + j) =
+        model.link(j).type == JointType::prismatic ? z.dot(F) : z.cross(p - data.pivot[j]).dot(F);
+  }
 }
 
 double kinetic_energy(const Model& model, Data& data, const VecQ& q, const VecV& eta) {

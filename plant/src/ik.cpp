@@ -42,14 +42,41 @@ std::string to_string(IkStatus s) {
 
 double arm_reach(const Model& model) {
   double r = 0.0;
-  for (int i = 0; i < model.num_links(); ++i) r += std::hypot(model.link(i).a, model.link(i).d);
+  for (int i = 0; i < model.num_links(); ++i) {
+    const Link& l = model.link(i);
+    if (l.type == JointType::prismatic) return std::numeric_limits<double>::infinity();
+    r += l.origin.translation().norm() + std::hypot(l.a, l.d) + l.after.translation().norm();
+  }
   return r;
 }
 
 std::array<bool, 3> arm_task_axes(const Model& model) {
-  for (int i = 0; i < model.num_links(); ++i)
-    if (std::abs(std::sin(model.link(i).alpha)) > 1e-12) return {true, true, true};
-  return {true, true, false};
+  // The joint axes in {0} at q = 0 (the Jacobian's angular rows, or its linear rows for a
+  // prismatic joint). Revolute axes that stay parallel to one direction n and sliding axes
+  // normal to it move the end effector in a plane normal to n, whatever q.
+  const int n = model.num_links();
+  const Eigen::MatrixXd J = arm_jacobian(model, Eigen::VectorXd::Zero(n));
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+  for (int i = 0; i < n && normal.isZero(); ++i)
+    if (model.link(i).type == JointType::revolute) normal = J.block<3, 1>(3, i);
+  if (normal.isZero()) return {true, true, true};
+  constexpr double kTol = 1e-12;
+  for (int i = 0; i < n; ++i) {
+    const bool prismatic = model.link(i).type == JointType::prismatic;
+    const Eigen::Vector3d a = prismatic ? J.block<3, 1>(0, i) : J.block<3, 1>(3, i);
+    const bool in_plane =
+        prismatic ? std::abs(a.dot(normal)) < kTol : a.cross(normal).norm() < kTol;
+    if (!in_plane) return {true, true, true};
+  }
+  // A plane of {0}'s axes drops the normal axis; any other plane keeps all three.
+  for (int k = 0; k < 3; ++k) {
+    if (std::abs(std::abs(normal(k)) - 1.0) < kTol) {
+      std::array<bool, 3> axes{true, true, true};
+      axes[static_cast<size_t>(k)] = false;
+      return axes;
+    }
+  }
+  return {true, true, true};
 }
 
 namespace {

@@ -22,9 +22,10 @@ void arm_kinematics(const Model& model, Data& data, const VecQ& q) {
   const int n = model.num_links();
   const double* qa = q.data() + model.arm_q_offset();
   if (data.kinematics_valid && std::equal(qa, qa + n, data.kinematics_q.begin())) return;
-  detail::arm_frames<double>(model, qa, data.R.data(), data.o.data());
+  detail::arm_frames<double>(model, qa, data.R.data(), data.o.data(), data.axis.data(),
+                             data.pivot.data());
   for (int i = 0; i < n; ++i) {
-    const DhLink& l = model.link(i);
+    const Link& l = model.link(i);
     data.com[i] = data.o[i + 1] + data.R[i + 1] * l.com;
     const Eigen::Matrix3d& I = l.inertia;
     const Eigen::Matrix3d& R = data.R[i + 1];
@@ -50,7 +51,8 @@ Eigen::Isometry3d end_effector_pose_arm(const Model& model, const Eigen::VectorX
   check_size("end_effector_pose_arm: q_arm", q_arm.size(), model.num_links());
   std::array<Eigen::Matrix3d, kMaxArmLinks + 1> R;
   std::array<Eigen::Vector3d, kMaxArmLinks + 1> o;
-  detail::arm_frames<double>(model, q_arm.data(), R.data(), o.data());
+  std::array<Eigen::Vector3d, kMaxArmLinks> z, p;
+  detail::arm_frames<double>(model, q_arm.data(), R.data(), o.data(), z.data(), p.data());
   // Express in frame {0}: ^0T_n = (^B T_0)^-1 ^B T_n.
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   const int n = model.num_links();
@@ -80,14 +82,19 @@ Eigen::MatrixXd arm_jacobian(const Model& model, const Eigen::VectorXd& q_arm) {
   check_size("arm_jacobian: q_arm", q_arm.size(), n);
   std::array<Eigen::Matrix3d, kMaxArmLinks + 1> R;
   std::array<Eigen::Vector3d, kMaxArmLinks + 1> o;
-  detail::arm_frames<double>(model, q_arm.data(), R.data(), o.data());
+  std::array<Eigen::Vector3d, kMaxArmLinks> z, p;
+  detail::arm_frames<double>(model, q_arm.data(), R.data(), o.data(), z.data(), p.data());
   const Eigen::Matrix3d R0t = R[0].transpose();
   Eigen::MatrixXd J(6, n);
   for (int j = 0; j < n; ++j) {
-    const Eigen::Vector3d z = R0t * R[j].col(2);
-    const Eigen::Vector3d r = R0t * (o[n] - o[j]);
-    J.block<3, 1>(0, j) = z.cross(r);
-    J.block<3, 1>(3, j) = z;
+    const Eigen::Vector3d zj = R0t * z[j];
+    if (model.link(j).type == JointType::prismatic) {
+      J.block<3, 1>(0, j) = zj;
+      J.block<3, 1>(3, j).setZero();
+    } else {
+      J.block<3, 1>(0, j) = zj.cross(R0t * (o[n] - p[j]));
+      J.block<3, 1>(3, j) = zj;
+    }
   }
   return J;
 }
@@ -99,17 +106,22 @@ Eigen::Vector3d arm_jacobian_dot_times_qdot(const Model& model, const Eigen::Vec
   check_size("arm_jacobian_dot_times_qdot: q_arm_dot", q_arm_dot.size(), n);
   std::array<Eigen::Matrix3d, kMaxArmLinks + 1> R;
   std::array<Eigen::Vector3d, kMaxArmLinks + 1> o;
-  detail::arm_frames<double>(model, q_arm.data(), R.data(), o.data());
+  std::array<Eigen::Vector3d, kMaxArmLinks> z, p;
+  detail::arm_frames<double>(model, q_arm.data(), R.data(), o.data(), z.data(), p.data());
   // Forward recursion of angular velocity, angular and linear acceleration with q_ddot = 0
-  // (frame {0} is at rest).
+  // (frame {0} is at rest). a is the acceleration of the point reached so far (p[i], then the
+  // next joint's point, and finally o[n]); a prismatic joint adds its Coriolis term 2 w x v.
   Eigen::Vector3d w = Eigen::Vector3d::Zero(), dw = Eigen::Vector3d::Zero();
   Eigen::Vector3d a = Eigen::Vector3d::Zero();
   for (int i = 0; i < n; ++i) {
-    const Eigen::Vector3d z = R[i].col(2);
-    const Eigen::Vector3d wz = q_arm_dot(i) * z;
-    dw = dw + w.cross(wz);
-    w = w + wz;
-    const Eigen::Vector3d r = o[i + 1] - o[i];
+    const Eigen::Vector3d r = (i + 1 < n ? p[i + 1] : o[n]) - p[i];
+    if (model.link(i).type == JointType::prismatic) {
+      a += 2.0 * w.cross(q_arm_dot(i) * z[i]);
+    } else {
+      const Eigen::Vector3d wz = q_arm_dot(i) * z[i];
+      dw = dw + w.cross(wz);
+      w = w + wz;
+    }
     a = a + dw.cross(r) + w.cross(w.cross(r));
   }
   return R[0].transpose() * a;

@@ -26,6 +26,16 @@ void check_finite(std::vector<ModelIssue>& out, const std::string& path, double 
   if (!std::isfinite(v)) out.push_back({path, "must be finite, got " + fmt(v)});
 }
 
+void check_pose(std::vector<ModelIssue>& out, const std::string& path, const Eigen::Isometry3d& T) {
+  const Eigen::Matrix3d R = T.linear();
+  if (!T.matrix().allFinite()) {
+    out.push_back({path, "must contain finite numbers"});
+  } else if ((R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-9 ||
+             std::abs(R.determinant() - 1.0) > 1e-9) {
+    out.push_back({path, "its rotation must be a rotation matrix (orthonormal, determinant 1)"});
+  }
+}
+
 void check_friction(std::vector<ModelIssue>& out, const std::string& path, const Friction& f) {
   check_nonnegative(out, path + "/coulomb", f.coulomb);
   check_nonnegative(out, path + "/viscous", f.viscous);
@@ -101,12 +111,16 @@ std::vector<ModelIssue> validate(const ModelDescription& d) {
                                      std::to_string(d.links.size())});
   if (!d.mount.matrix().allFinite()) out.push_back({"/arm/mount", "must contain finite numbers"});
   for (size_t i = 0; i < d.links.size(); ++i) {
-    const DhLink& l = d.links[i];
+    const Link& l = d.links[i];
     const std::string p = "/arm/links/" + std::to_string(i);
     check_finite(out, p + "/a", l.a);
     check_finite(out, p + "/alpha", l.alpha);
     check_finite(out, p + "/d", l.d);
     check_finite(out, p + "/theta_offset", l.theta_offset);
+    check_pose(out, p + "/origin", l.origin);
+    check_pose(out, p + "/after", l.after);
+    if (!l.axis.allFinite() || std::abs(l.axis.norm() - 1.0) > 1e-12)
+      out.push_back({p + "/axis", "must be a unit vector, got norm " + fmt(l.axis.norm())});
     check_positive(out, p + "/mass", l.mass);
     if (!l.com.allFinite()) out.push_back({p + "/com", "must contain finite numbers"});
     check_inertia(out, p + "/inertia", l.inertia);
@@ -114,6 +128,19 @@ std::vector<ModelIssue> validate(const ModelDescription& d) {
       out.push_back({p + "/torque_limit",
                      "must be > 0 (or omitted for no limit), got " + fmt(l.torque_limit)});
     check_friction(out, p + "/friction", l.friction);
+  }
+  for (size_t i = 0; i < d.links.size(); ++i) {
+    const std::string& name = d.links[i].name;
+    if (name.empty()) continue;
+    const bool reserved =
+        name == "x" || name == "y" || name == "phi" || name == "theta_R" || name == "theta_L";
+    bool repeated = false;
+    for (size_t k = 0; k < i; ++k) repeated = repeated || d.links[k].name == name;
+    if (reserved || repeated || name.find_first_of(" ,\"\n\t") != std::string::npos)
+      out.push_back({"/arm/links/" + std::to_string(i) + "/name",
+                     "must be unique, not a base coordinate name and free of spaces, commas "
+                     "and quotes, got \"" +
+                         name + "\""});
   }
   check_nonnegative(out, "/payload/mass", d.payload.mass);
   if (!d.payload.offset.allFinite())
@@ -123,19 +150,31 @@ std::vector<ModelIssue> validate(const ModelDescription& d) {
   return out;
 }
 
+Eigen::Matrix3d rotation_from_rpy(const Eigen::Vector3d& rpy) {
+  return (Eigen::AngleAxisd(rpy(2), Eigen::Vector3d::UnitZ()) *
+          Eigen::AngleAxisd(rpy(1), Eigen::Vector3d::UnitY()) *
+          Eigen::AngleAxisd(rpy(0), Eigen::Vector3d::UnitX()))
+      .toRotationMatrix();
+}
+
+bool Link::standard_dh() const {
+  return type == JointType::revolute && origin.matrix() == Eigen::Matrix4d::Identity() &&
+         axis == Eigen::Vector3d::UnitZ();
+}
+
 Eigen::Matrix3d slender_rod_inertia(double mass, double length) {
   const double i = mass * length * length / 12.0;
   return Eigen::Vector3d(0.0, i, i).asDiagonal();
 }
 
 namespace {
-std::vector<DhLink> seed_planar_arm() {
+std::vector<Link> seed_planar_arm() {
   const double len[3] = {0.30, 0.25, 0.15};
   const double mass[3] = {2.0, 1.5, 0.5};
   const double limit[3] = {20.0, 10.0, 5.0};
-  std::vector<DhLink> links;
+  std::vector<Link> links;
   for (int i = 0; i < 3; ++i) {
-    DhLink l;
+    Link l;
     l.a = len[i];
     l.mass = mass[i];
     l.com = Eigen::Vector3d(-len[i] / 2.0, 0.0, 0.0);  // frame {i} sits at the link's far end
@@ -184,7 +223,7 @@ Model::Model(ModelDescription description) : d_(std::move(description)) {
   n_ = static_cast<int>(links_.size());
   // Merge the payload into the last link (parallel-axis theorem); exact for a point mass.
   if (d_.payload.mass > 0.0) {
-    DhLink& last = links_.back();
+    Link& last = links_.back();
     const double m1 = last.mass, m2 = d_.payload.mass, m = m1 + m2;
     const Eigen::Vector3d c = (m1 * last.com + m2 * d_.payload.offset) / m;
     auto shift = [](double mass, const Eigen::Vector3d& r) {
@@ -212,9 +251,14 @@ Model::Model(ModelDescription description) : d_(std::move(description)) {
     torque_limits_(arm_v_offset() + i) = links_[static_cast<size_t>(i)].torque_limit;
     friction_.push_back(links_[static_cast<size_t>(i)].friction);
     total_mass_ += links_[static_cast<size_t>(i)].mass;
-    q_names_.push_back("q" + std::to_string(i + 1));
-    v_names_.push_back("q" + std::to_string(i + 1) + "_dot");
-    tau_names_.push_back("tau_" + std::to_string(i + 1));
+    const Link& l = links_[static_cast<size_t>(i)];
+    standard_dh_[static_cast<size_t>(i)] = l.standard_dh();
+    has_after_[static_cast<size_t>(i)] = l.after.matrix() != Eigen::Matrix4d::Identity();
+    if (l.type != JointType::revolute) all_revolute_ = false;
+    const std::string q = l.name.empty() ? "q" + std::to_string(i + 1) : l.name;
+    q_names_.push_back(q);
+    v_names_.push_back(q + "_dot");
+    tau_names_.push_back(l.name.empty() ? "tau_" + std::to_string(i + 1) : "tau_" + l.name);
   }
 }
 

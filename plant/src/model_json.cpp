@@ -70,6 +70,44 @@ struct Reader {
     }
     for (int i = 0; i < 3; ++i) (*out)(i) = v[static_cast<size_t>(i)].get<double>();
   }
+  /// A pose {"position": [m x3], "rpy": [rad x3], "rotation": [[..] x3]} into *T (fields
+  /// absent keep *T's). The exact matrix is what a resolved job writes beside the rpy angles,
+  /// which do not round-trip to the last bit; the rpy angles, when given too, must agree.
+  void pose(const json& j, const char* key, const std::string& parent, Eigen::Isometry3d* T) {
+    if (!j.contains(key)) return;
+    const std::string mp = parent + "/" + key;
+    if (!object(j.at(key), mp, {"position", "rpy", "rotation"})) return;
+    const json& pj = j.at(key);
+    Eigen::Vector3d pos = T->translation();
+    Eigen::Vector3d rpy = T->linear().eulerAngles(2, 1, 0).reverse();
+    const bool has_rpy = pj.contains("rpy");
+    vec3(pj, "position", mp, &pos);
+    vec3(pj, "rpy", mp, &rpy);
+    T->translation() = pos;
+    const Eigen::Matrix3d from_rpy = rotation_from_rpy(rpy);
+    if (has_rpy) T->linear() = from_rpy;
+    if (!pj.contains("rotation")) return;
+    const json& R = pj.at("rotation");
+    Eigen::Matrix3d m;
+    bool ok = R.is_array() && R.size() == 3;
+    for (size_t i = 0; ok && i < 3; ++i) {
+      ok = R[i].is_array() && R[i].size() == 3;
+      for (size_t k = 0; ok && k < 3; ++k) {
+        ok = R[i][k].is_number() && std::isfinite(R[i][k].get<double>());
+        if (ok) m(static_cast<int>(i), static_cast<int>(k)) = R[i][k].get<double>();
+      }
+    }
+    if (!ok) {
+      add(mp + "/rotation", "must be 3 rows of 3 finite numbers (a rotation matrix)");
+    } else if ((m * m.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-9 ||
+               std::abs(m.determinant() - 1.0) > 1e-9) {
+      add(mp + "/rotation", "must be a rotation matrix (orthonormal, determinant 1)");
+    } else if (has_rpy && (m - from_rpy).cwiseAbs().maxCoeff() > 1e-9) {
+      add(mp + "/rpy", "disagrees with /rotation (give one of them, or both alike)");
+    } else {
+      T->linear() = m;
+    }
+  }
   void friction(const json& j, const char* key, const std::string& p, Friction* f) {
     if (!j.contains(key)) return;
     const std::string q = p + "/" + key;
@@ -133,48 +171,7 @@ ModelDescription description_from_json(const json& j, const std::string& pointer
     const std::string p = pointer + "/arm";
     const json& a = j.at("arm");
     if (r.object(a, p, {"mount", "links"})) {
-      if (a.contains("mount")) {
-        const std::string mp = p + "/mount";
-        if (r.object(a.at("mount"), mp, {"position", "rpy", "rotation"})) {
-          const json& mount = a.at("mount");
-          Eigen::Vector3d pos = d.mount.translation();
-          Eigen::Vector3d rpy = d.mount.linear().eulerAngles(2, 1, 0).reverse();
-          const bool has_rpy = mount.contains("rpy");
-          r.vec3(mount, "position", mp, &pos);
-          r.vec3(mount, "rpy", mp, &rpy);
-          d.mount.translation() = pos;
-          const Eigen::Matrix3d from_rpy = (Eigen::AngleAxisd(rpy(2), Eigen::Vector3d::UnitZ()) *
-                                            Eigen::AngleAxisd(rpy(1), Eigen::Vector3d::UnitY()) *
-                                            Eigen::AngleAxisd(rpy(0), Eigen::Vector3d::UnitX()))
-                                               .toRotationMatrix();
-          if (has_rpy) d.mount.linear() = from_rpy;
-          if (mount.contains("rotation")) {
-            // The exact matrix (what a resolved job writes beside the rpy angles, which do not
-            // round-trip to the last bit); the rpy angles, when given too, must agree with it.
-            const json& R = mount.at("rotation");
-            Eigen::Matrix3d m;
-            bool ok = R.is_array() && R.size() == 3;
-            for (size_t i = 0; ok && i < 3; ++i) {
-              ok = R[i].is_array() && R[i].size() == 3;
-              for (size_t k = 0; ok && k < 3; ++k) {
-                ok = R[i][k].is_number() && std::isfinite(R[i][k].get<double>());
-                if (ok) m(static_cast<int>(i), static_cast<int>(k)) = R[i][k].get<double>();
-              }
-            }
-            if (!ok) {
-              r.add(mp + "/rotation", "must be 3 rows of 3 finite numbers (a rotation matrix)");
-            } else if ((m * m.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() >
-                           1e-9 ||
-                       std::abs(m.determinant() - 1.0) > 1e-9) {
-              r.add(mp + "/rotation", "must be a rotation matrix (orthonormal, determinant 1)");
-            } else if (has_rpy && (m - from_rpy).cwiseAbs().maxCoeff() > 1e-9) {
-              r.add(mp + "/rpy", "disagrees with /rotation (give one of them, or both alike)");
-            } else {
-              d.mount.linear() = m;
-            }
-          }
-        }
-      }
+      r.pose(a, "mount", p, &d.mount);
       if (a.contains("links")) {
         const json& ls = a.at("links");
         if (!ls.is_array()) {
@@ -184,15 +181,37 @@ ModelDescription description_from_json(const json& j, const std::string& pointer
           for (size_t i = 0; i < ls.size(); ++i) {
             const std::string lp = p + "/links/" + std::to_string(i);
             const json& l = ls[i];
-            DhLink link;
+            Link link;
             if (!r.object(l, lp,
-                          {"a", "alpha", "d", "theta_offset", "mass", "com", "inertia",
-                           "torque_limit", "friction"})) {
+                          {"name", "type", "origin", "axis", "a", "alpha", "d", "theta_offset",
+                           "after", "mass", "com", "inertia", "torque_limit", "friction"})) {
               d.links.push_back(link);
               continue;
             }
+            // A DH row needs its a; a general joint frame (origin or axis given) does not.
+            const bool general = l.contains("origin") || l.contains("axis");
             for (const char* req : {"a", "mass", "inertia"})
-              if (!l.contains(req)) r.add(lp + "/" + req, "is required for every link");
+              if (!l.contains(req) && !(general && std::string(req) == "a"))
+                r.add(lp + "/" + req, "is required for every link");
+            if (l.contains("name")) {
+              if (l.at("name").is_string())
+                link.name = l.at("name").get<std::string>();
+              else
+                r.add(lp + "/name", "must be a string");
+            }
+            if (l.contains("type")) {
+              const json& t = l.at("type");
+              const std::string ts = t.is_string() ? t.get<std::string>() : "";
+              if (ts == "revolute")
+                link.type = JointType::revolute;
+              else if (ts == "prismatic")
+                link.type = JointType::prismatic;
+              else
+                r.add(lp + "/type", "must be \"revolute\" or \"prismatic\"");
+            }
+            r.pose(l, "origin", lp, &link.origin);
+            r.vec3(l, "axis", lp, &link.axis);
+            r.pose(l, "after", lp, &link.after);
             r.number(l, "a", lp, &link.a);
             r.number(l, "alpha", lp, &link.alpha);
             r.number(l, "d", lp, &link.d);
@@ -264,24 +283,37 @@ ModelDescription description_from_json(const json& j, const std::string& pointer
 
 json description_to_json(const ModelDescription& d) {
   auto v3 = [](const Eigen::Vector3d& v) { return json::array({v(0), v(1), v(2)}); };
+  auto pose = [&v3](const Eigen::Isometry3d& T) {
+    const Eigen::Matrix3d R = T.linear();
+    return json{{"position", v3(T.translation())},
+                {"rpy", v3(R.eulerAngles(2, 1, 0).reverse())},
+                {"rotation", {v3(R.row(0)), v3(R.row(1)), v3(R.row(2))}}};
+  };
   auto fr = [](const Friction& f) {
     return json{{"coulomb", f.coulomb},
                 {"viscous", f.viscous},
                 {"smoothing_velocity", f.smoothing_velocity}};
   };
   json links = json::array();
-  for (const DhLink& l : d.links) {
+  for (const Link& l : d.links) {
     json in = json::array();
     for (int r = 0; r < 3; ++r)
       in.push_back(json::array({l.inertia(r, 0), l.inertia(r, 1), l.inertia(r, 2)}));
     json link = {
         {"a", l.a},       {"alpha", l.alpha}, {"d", l.d},      {"theta_offset", l.theta_offset},
         {"mass", l.mass}, {"com", v3(l.com)}, {"inertia", in}, {"friction", fr(l.friction)}};
+    // The general joint-frame fields only where they differ from a DH row, so that a DH
+    // description's JSON (and its hash) is what it is without them.
+    if (!l.name.empty()) link["name"] = l.name;
+    if (l.type == JointType::prismatic) link["type"] = "prismatic";
+    const Eigen::Isometry3d identity = Eigen::Isometry3d::Identity();
+    if (l.origin.matrix() != identity.matrix()) link["origin"] = pose(l.origin);
+    if (l.axis != Eigen::Vector3d::UnitZ()) link["axis"] = v3(l.axis);
+    if (l.after.matrix() != identity.matrix()) link["after"] = pose(l.after);
     if (std::isfinite(l.torque_limit)) link["torque_limit"] = l.torque_limit;  // omitted: no limit
     links.push_back(link);
   }
   const BaseParams& b = d.base;
-  const Eigen::Vector3d rpy = d.mount.linear().eulerAngles(2, 1, 0).reverse();
   return json{{"fixed_base", d.fixed_base},
               {"gravity", d.gravity},
               {"base",
@@ -300,14 +332,7 @@ json description_to_json(const ModelDescription& d) {
                 {"frontal_area", b.frontal_area},
                 {"drag_coefficient", b.drag_coefficient},
                 {"centre_of_pressure", v3(b.centre_of_pressure)}}},
-              {"arm",
-               {{"mount",
-                 {{"position", v3(d.mount.translation())},
-                  {"rpy", v3(rpy)},
-                  {"rotation",
-                   {v3(d.mount.linear().row(0)), v3(d.mount.linear().row(1)),
-                    v3(d.mount.linear().row(2))}}}},
-                {"links", links}}},
+              {"arm", {{"mount", pose(d.mount)}, {"links", links}}},
               {"payload", {{"mass", d.payload.mass}, {"offset", v3(d.payload.offset)}}}};
 }
 

@@ -15,7 +15,7 @@ namespace {
 Model one_joint(double limit) {
   ModelDescription d;
   d.fixed_base = true;
-  DhLink l;
+  Link l;
   l.a = 0.5;
   l.mass = 1.0;
   l.com = Eigen::Vector3d(-0.25, 0, 0);

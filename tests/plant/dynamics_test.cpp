@@ -40,7 +40,7 @@ ModelDescription random_spatial_arm(int n, std::uint64_t seed, bool fixed_base) 
           .toRotationMatrix();
   d.mount = mount;
   for (int i = 0; i < n; ++i) {
-    DhLink l;
+    Link l;
     l.a = rng.uniform(0.05, 0.4);
     l.alpha = rng.uniform(-M_PI, M_PI);
     l.d = rng.uniform(-0.2, 0.2);
@@ -65,6 +65,26 @@ ModelDescription random_spatial_arm(int n, std::uint64_t seed, bool fixed_base) 
   return d;
 }
 
+// The random spatial arm with general joint frames: random origins, axes and fixed tails, and
+// a prismatic third joint (tests/plant/joint_frames_test.cpp checks these frames against an
+// independent spatial-vector implementation).
+ModelDescription random_general_arm(std::uint64_t seed, bool fixed_base) {
+  ModelDescription d = random_spatial_arm(5, seed, fixed_base);
+  d.name = "random_general";
+  common::Rng rng(seed + 1000);
+  for (size_t i = 0; i < d.links.size(); ++i) {
+    Link& l = d.links[i];
+    l.origin.translation() = Eigen::Vector3d(rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), 0.05);
+    l.origin.linear() = rotation_from_rpy(
+        Eigen::Vector3d(rng.uniform(-3, 3), rng.uniform(-1.5, 1.5), rng.uniform(-3, 3)));
+    l.axis =
+        Eigen::Vector3d(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)).normalized();
+    if (i == 2) l.type = JointType::prismatic;
+    if (i == 3) l.after = l.origin.inverse();
+  }
+  return d;
+}
+
 void random_state(const Model& m, common::Rng& rng, VecQ& q, VecV& eta) {
   q.resize(m.nq());
   eta.resize(m.nv());
@@ -78,6 +98,8 @@ std::vector<Model> test_models() {
   ms.emplace_back(random_spatial_arm(5, 11, false));
   ms.emplace_back(random_spatial_arm(5, 12, true));
   ms.emplace_back(base_only_description());
+  ms.emplace_back(random_general_arm(13, false));
+  ms.emplace_back(random_general_arm(14, true));
   return ms;
 }
 
@@ -402,7 +424,7 @@ bool same_bits(const VecV& a, const VecV& b) {
 // payload or friction scenario does to the true plant.
 ModelDescription perturbed(ModelDescription d, std::uint64_t seed) {
   common::Rng rng(seed);
-  for (DhLink& l : d.links) {
+  for (Link& l : d.links) {
     l.mass *= rng.uniform(0.5, 2.0);
     l.com *= rng.uniform(0.5, 1.5);
     l.torque_limit *= rng.uniform(0.2, 1.0);

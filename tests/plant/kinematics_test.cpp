@@ -55,7 +55,7 @@ Model dh_arm(const std::vector<std::array<double, 3>>& rows) {
   ModelDescription d = default_description();
   d.links.clear();
   for (const auto& [a, alpha, dd] : rows) {
-    DhLink l;
+    Link l;
     l.a = a;
     l.alpha = alpha;
     l.d = dd;

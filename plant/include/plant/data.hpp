@@ -17,6 +17,10 @@ struct Data {
   // Frame i = 0..n: rotation and origin; frame 0 is the mount. Filled by arm_kinematics().
   std::array<Eigen::Matrix3d, kMaxArmLinks + 1> R;
   std::array<Eigen::Vector3d, kMaxArmLinks + 1> o;
+  /// Joint i = 0..n-1: unit axis and a point on it (for a standard-DH joint, the third column
+  /// of R[i] and o[i]).
+  std::array<Eigen::Vector3d, kMaxArmLinks> axis;
+  std::array<Eigen::Vector3d, kMaxArmLinks> pivot;
   std::array<Eigen::Vector3d, kMaxArmLinks> com;        ///< CoM of link i+1 in B.
   std::array<Eigen::Matrix3d, kMaxArmLinks> inertia_B;  ///< Inertia of link i+1 about CoM, B axes.
   /// Arm joint angles the kinematics above were computed for (arm_kinematics() skips the work

@@ -60,12 +60,14 @@ struct IkResult {
 IkResult solve_ik(const Model& model, const Eigen::Vector3d& target,
                   const Eigen::VectorXd& q_initial, const IkOptions& options = {});
 
-/// Upper bound of the distance from the origin of {0} that the end effector can reach (m).
+/// Upper bound of the distance from the origin of {0} that the end effector can reach (m):
+/// the sum of the chain's fixed offsets; +inf with a prismatic joint.
 double arm_reach(const Model& model);
 
-/// The position axes of {0} the arm can move its end effector along: x and y when every joint
-/// axis is parallel to z0 (every alpha_i a multiple of pi: a planar arm, whose end effector
-/// stays at one height of {0}); x, y and z otherwise.
+/// The position axes of {0} the arm can move its end effector along: the two normal to n when
+/// every revolute joint axis is parallel to one axis n of {0} and every prismatic axis normal
+/// to it (a planar arm, such as the seed's: every DH alpha_i a multiple of pi gives n = z0 and
+/// x, y); x, y and z otherwise.
 std::array<bool, 3> arm_task_axes(const Model& model);
 
 }  // namespace plant

@@ -1,8 +1,9 @@
 // plant::Model: the immutable description of a wheeled mobile manipulator.
 //
 // A differential-drive base (two driven wheels, passive casters carry no inertia) with a
-// serial arm given by a standard Denavit-Hartenberg table, mounted on the base at a fixed
-// pose; or, with `fixed_base`, the arm alone on a fixed mount (seed section 3.2).
+// serial arm of revolute and prismatic joints, each a general joint frame (a standard
+// Denavit-Hartenberg row is one way to write it), mounted on the base at a fixed pose; or,
+// with `fixed_base`, the arm alone on a fixed mount (seed section 3.2).
 //
 // Coordinates (seed eq. 15, generalised coordinates q):
 //   mobile:     q   = [x, y, phi, theta_R, theta_L, q_1 .. q_n]   (m, m, rad, rad, rad, rad..)
@@ -21,6 +22,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <array>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -28,7 +30,7 @@
 
 namespace plant {
 
-/// Largest supported arm (number of DH links). Buffers are fixed-capacity so that no rollout
+/// Largest supported arm (number of actuated joints). Buffers are fixed-capacity so that no rollout
 /// allocates: raise this constant (and rebuild) for longer chains.
 inline constexpr int kMaxArmLinks = 8;
 inline constexpr int kMaxQ = 5 + kMaxArmLinks;  ///< Largest full coordinate vector.
@@ -77,18 +79,41 @@ struct BaseParams {
   Eigen::Vector3d centre_of_pressure{0.05, 0.0, 0.25};
 };
 
-/// One standard-DH link i: T_{i-1,i} = Rz(q_i + theta_offset) Tz(d) Tx(a) Rx(alpha).
-/// Revolute joints only. Inertial data are expressed in link frame {i}.
-struct DhLink {
-  double a = 0.0;                                     ///< m
-  double alpha = 0.0;                                 ///< rad
-  double d = 0.0;                                     ///< m
-  double theta_offset = 0.0;                          ///< rad
-  double mass = 0.0;                                  ///< kg (> 0)
-  Eigen::Vector3d com = Eigen::Vector3d::Zero();      ///< m, CoM in frame {i}.
+/// Kind of an arm joint: a revolute joint turns its link about the axis (coordinate in rad,
+/// effort in N m); a prismatic joint slides it along the axis (coordinate in m, effort in N).
+enum class JointType { revolute, prismatic };
+
+/// One arm link i and the joint that moves it, as a general joint frame:
+///   T_{i-1,i} = origin * Motion(axis, q_i + theta_offset) * Tz(d) Tx(a) Rx(alpha) * after,
+/// Motion being a rotation about `axis` (revolute) or a translation along it (prismatic).
+/// Two ways to write the same thing:
+///   - standard Denavit-Hartenberg (seed eq. 11): origin = identity, axis = z, revolute, and
+///     the table's a, alpha, d, theta_offset; the link frame {i} is the DH frame;
+///   - URDF-like: origin = the joint's <origin xyz rpy> in the parent link frame, axis = its
+///     <axis>, a = alpha = d = 0; the link frame {i} is the child link's frame. `after` is a
+///     fixed transform from there to the link frame {i} (the URDF import puts the fixed
+///     joints between the last moving joint and the tip link there).
+/// Inertial data are expressed in link frame {i}. Thread safety: plain value.
+struct Link {
+  std::string name;  ///< Joint name (coordinate names, gain files); "" gives q1, q2, ...
+  JointType type = JointType::revolute;
+  Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();  ///< Joint frame in frame {i-1}.
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();           ///< Unit vector, joint frame axes.
+  Eigen::Isometry3d after = Eigen::Isometry3d::Identity();   ///< Fixed tail, see above.
+  double a = 0.0;                                            ///< m
+  double alpha = 0.0;                                        ///< rad
+  double d = 0.0;                                            ///< m
+  double theta_offset = 0.0;                                 ///< rad (revolute) or m (prismatic)
+  double mass = 0.0;                                         ///< kg (> 0)
+  Eigen::Vector3d com = Eigen::Vector3d::Zero();             ///< m, CoM in frame {i}.
   Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();  ///< kg m^2 about the CoM, frame {i} axes.
-  double torque_limit = std::numeric_limits<double>::infinity();  ///< N m (> 0).
-  Friction friction{};
+  /// N m (revolute) or N (prismatic), > 0; +inf: no saturation.
+  double torque_limit = std::numeric_limits<double>::infinity();
+  Friction friction{};  ///< In N and N s/m for a prismatic joint.
+
+  /// True when the joint is a plain standard-DH revolute joint (identity origin, z axis): the
+  /// kinematics take a shorter path for it.
+  bool standard_dh() const;
 };
 
 /// A point mass rigidly attached to the last link (e.g. the seed's 300 g payload).
@@ -104,7 +129,7 @@ struct ModelDescription {
   double gravity = 9.81;  ///< m/s^2, along -z (the seed's eq. 17 uses 9.8).
   BaseParams base{};
   Eigen::Isometry3d mount = Eigen::Isometry3d::Identity();  ///< DH frame {0} in B (or world).
-  std::vector<DhLink> links;
+  std::vector<Link> links;
   Payload payload{};
 };
 
@@ -152,7 +177,13 @@ class Model {
   double gravity() const { return d_.gravity; }
   const BaseParams& base() const { return d_.base; }
   const Eigen::Isometry3d& mount() const { return d_.mount; }
-  const DhLink& link(int i) const { return links_[static_cast<size_t>(i)]; }
+  const Link& link(int i) const { return links_[static_cast<size_t>(i)]; }
+  /// link(i).standard_dh(), cached for the kinematics.
+  bool standard_dh(int i) const { return standard_dh_[static_cast<size_t>(i)]; }
+  /// True when link(i).after is not the identity.
+  bool has_after(int i) const { return has_after_[static_cast<size_t>(i)]; }
+  /// True when every joint is revolute (all coordinates in rad).
+  bool all_revolute() const { return all_revolute_; }
 
   /// Index of the first arm coordinate in q and in eta.
   int arm_q_offset() const { return d_.fixed_base ? 0 : 5; }
@@ -176,13 +207,18 @@ class Model {
 
  private:
   ModelDescription d_;
-  std::vector<DhLink> links_;  // links with the payload merged into the last one
+  std::vector<Link> links_;  // links with the payload merged into the last one
+  std::array<bool, kMaxArmLinks> standard_dh_{}, has_after_{};
+  bool all_revolute_ = true;
   int n_ = 0, nq_ = 0, nv_ = 0;
   VecV torque_limits_;
   std::vector<Friction> friction_;
   double total_mass_ = 0.0;
   std::vector<std::string> q_names_, v_names_, tau_names_;
 };
+
+/// Rotation of URDF/ROS roll-pitch-yaw angles (rad): Rz(yaw) Ry(pitch) Rx(roll), fixed axes.
+Eigen::Matrix3d rotation_from_rpy(const Eigen::Vector3d& rpy);
 
 /// Inertia tensor of a slender rod of mass m and length L along the x axis, about its CoM.
 Eigen::Matrix3d slender_rod_inertia(double mass, double length);
