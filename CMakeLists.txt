@@ -27,6 +27,8 @@ find_package(CLI11 REQUIRED)
 # pagmo2 (Debian libpagmo-dev, with Boost.Serialization): the engine's CMA-ES, xNES, SADE and
 # generational PSO (tuner/src/pagmo_optimizer.cpp only).
 find_package(Pagmo REQUIRED)
+# urdfdom (Debian liburdfdom-dev): the plant's URDF import (plant/src/urdf.cpp only).
+find_package(urdfdom REQUIRED)
 
 # Shared helpers used by every layer (random streams). Header-only.
 add_library(tuner_common INTERFACE)

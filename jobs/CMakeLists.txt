@@ -1,7 +1,7 @@
 # jobs: JSON job schema, parsing and validation with precise errors. Runs nothing.
 # (The target itself is declared by tuner_add_layer in the top-level CMakeLists.txt.)
 tuner_add_layer(tuner_jobs tuner::jobs jobs)
-target_link_libraries(tuner_jobs PUBLIC tuner::plant tuner::controllers tuner::engine
+target_link_libraries(tuner_jobs PUBLIC tuner::plant tuner::plant_urdf tuner::controllers tuner::engine
   nlohmann_json::nlohmann_json)
 target_compile_definitions(tuner_jobs PRIVATE
   TUNER_SCHEMA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/schema")

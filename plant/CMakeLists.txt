@@ -10,3 +10,4 @@ endif()
 # pair their scalars into 16-byte loads of values just stored one by one, which the store
 # buffer cannot forward (a stall of about a dozen cycles each; docs/plant.md, Performance).
 set_source_files_properties(src/dynamics.cpp PROPERTIES COMPILE_OPTIONS -fno-tree-vectorize)
+add_subdirectory(urdf)

@@ -12,6 +12,10 @@ if(TUNER_BUILD_TESTS)
       endif()
       target_link_libraries(test_${layer} PRIVATE GTest::gtest_main ${lib}
         nlohmann_json::nlohmann_json)
+      if(layer STREQUAL "plant")
+        # urdf_test reads the test URDFs with urdfdom directly beside the import.
+        target_link_libraries(test_${layer} PRIVATE tuner::plant_urdf urdfdom::urdfdom_model)
+      endif()
       if(layer STREQUAL "tuner")
         # pagmo_optimizer_test runs pagmo's algorithms directly beside the ask/tell adapter.
         target_link_libraries(test_${layer} PRIVATE Pagmo::pagmo)

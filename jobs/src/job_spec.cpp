@@ -13,6 +13,7 @@
 #include "common/hash.hpp"
 #include "controllers/gain_file.hpp"
 #include "plant/model_json.hpp"
+#include "plant/urdf.hpp"
 
 namespace jobs {
 
@@ -418,7 +419,7 @@ JobSpec parse(const json& job, const std::string& file) {
   spec.name = str(job, "name", spec.name);
   spec.description = str(job, "description", "");
   std::vector<plant::ModelIssue> plant_issues;
-  spec.plant = plant::description_from_json(sub(job, "plant"), "/plant", &plant_issues);
+  spec.plant = plant::description_from_job_json(sub(job, "plant"), "/plant", file, &plant_issues);
   const plant::Model model(spec.plant);
 
   const json& sim = sub(job, "simulation");

@@ -21,6 +21,7 @@
 #include "controllers/controller.hpp"
 #include "jobs/job_spec.hpp"
 #include "plant/model_json.hpp"
+#include "plant/urdf.hpp"
 #include "tuner/objective.hpp"
 
 namespace jobs {
@@ -914,7 +915,7 @@ const json& schema_json() {
   return schema;
 }
 
-std::vector<JobIssue> validate(const json& job, const std::string& /*file*/) {
+std::vector<JobIssue> validate(const json& job, const std::string& file) {
   Issues out;
   // An experiment file of `tuner experiment` is not a job: say so instead of listing its
   // fields as unknown.
@@ -932,8 +933,8 @@ std::vector<JobIssue> validate(const json& job, const std::string& /*file*/) {
   const json* plant_json = field(job, "plant");
   if (!plant_json || plant_json->is_object()) {
     std::vector<plant::ModelIssue> plant_issues;
-    const plant::ModelDescription d = plant::description_from_json(
-        plant_json ? *plant_json : json::object(), "/plant", &plant_issues);
+    const plant::ModelDescription d = plant::description_from_job_json(
+        plant_json ? *plant_json : json::object(), "/plant", file, &plant_issues);
     for (const auto& i : plant_issues) out.add(i.path, i.message);
     if (plant_issues.empty()) {
       try {

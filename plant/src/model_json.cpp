@@ -178,6 +178,14 @@ ModelDescription description_from_json(const json& j, const std::string& pointer
           r.add(p + "/links", std::string("must be an array of links, got ") + ls.type_name());
         } else {
           d.links.clear();
+          // Every link is checked, but at most kMaxArmLinks are kept: a description with
+          // 250,000 links is refused without holding them all.
+          if (ls.size() > static_cast<size_t>(kMaxArmLinks))
+            r.add(p + "/links", "at most " + std::to_string(kMaxArmLinks) +
+                                    " links are supported, got " + std::to_string(ls.size()));
+          auto keep = [&d](const Link& link) {
+            if (d.links.size() < static_cast<size_t>(kMaxArmLinks)) d.links.push_back(link);
+          };
           for (size_t i = 0; i < ls.size(); ++i) {
             const std::string lp = p + "/links/" + std::to_string(i);
             const json& l = ls[i];
@@ -185,7 +193,7 @@ ModelDescription description_from_json(const json& j, const std::string& pointer
             if (!r.object(l, lp,
                           {"name", "type", "origin", "axis", "a", "alpha", "d", "theta_offset",
                            "after", "mass", "com", "inertia", "torque_limit", "friction"})) {
-              d.links.push_back(link);
+              keep(link);
               continue;
             }
             // A DH row needs its a; a general joint frame (origin or axis given) does not.
@@ -240,7 +248,7 @@ ModelDescription description_from_json(const json& j, const std::string& pointer
             }
             r.number(l, "torque_limit", lp, &link.torque_limit);
             r.friction(l, "friction", lp, &link.friction);
-            d.links.push_back(link);
+            keep(link);
           }
         }
       }

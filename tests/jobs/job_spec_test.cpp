@@ -96,8 +96,8 @@ TEST(JobSpec, ResolvedJsonValidatesRoundTripsAndHashesStably) {
   for (const auto& f : files) {
     SCOPED_TRACE(f.string());
     const json job = read_json(f);
-    if (!jobs::validate(job).empty()) continue;  // reported by the validation test
-    const jobs::JobSpec spec = jobs::parse(job);
+    if (!jobs::validate(job, f.string()).empty()) continue;  // reported by the validation test
+    const jobs::JobSpec spec = jobs::parse(job, f.string());
     const json resolved = jobs::resolved_json(spec);
     const auto issues = jobs::validate(resolved);
     for (const auto& i : issues) ADD_FAILURE() << i.pointer << ": " << i.message;
@@ -115,7 +115,7 @@ TEST(JobSpec, ResolvedJsonValidatesRoundTripsAndHashesStably) {
     // From the first round trip on, the resolved job is a fixed point: same hash.
     const jobs::JobSpec third = jobs::parse(jobs::resolved_json(again));
     EXPECT_EQ(jobs::job_hash(third), jobs::job_hash(again));
-    EXPECT_EQ(jobs::job_hash(jobs::parse(job)), jobs::job_hash(spec));
+    EXPECT_EQ(jobs::job_hash(jobs::parse(job, f.string())), jobs::job_hash(spec));
     EXPECT_EQ(jobs::job_hash(spec).size(), 16u);
   }
   // The hash sees every field; defaults written out or left implicit hash the same.

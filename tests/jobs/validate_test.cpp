@@ -25,9 +25,11 @@ std::string read_text(const fs::path& p) {
 }
 
 /// Parse (strict) then validate; JSON-level problems come back as issues too.
-std::vector<jobs::JobIssue> issues_of_text(const std::string& text) {
+/// `file` is the job's path (the base of relative URDF paths).
+std::vector<jobs::JobIssue> issues_of_text(const std::string& text,
+                                           const std::string& file = "test") {
   try {
-    return jobs::validate(jobs::parse_json_text(text, "test"), "test");
+    return jobs::validate(jobs::parse_json_text(text, file), file);
   } catch (const jobs::JobError& e) {
     return e.issues();
   }
@@ -138,14 +140,7 @@ TEST(JobValidate, ExampleAndBenchJobsAreValid) {
     for (const auto& entry : fs::directory_iterator(dir)) {
       if (entry.path().extension() != ".json") continue;
       const std::string text = read_text(entry.path());
-      // The pre-format quickstart (simulation.initial_state, controller.torque) is being
-      // rewritten by the lead; check it once it is in the job format.
-      if (entry.path().filename() == "quickstart.json" &&
-          text.find("\"initial_state\"") != std::string::npos) {
-        std::cout << "[   NOTE   ] skipping legacy " << entry.path() << "\n";
-        continue;
-      }
-      const auto issues = issues_of_text(text);
+      const auto issues = issues_of_text(text, entry.path().string());
       ++checked;
       EXPECT_TRUE(issues.empty()) << entry.path() << "\n" << dump(issues);
     }

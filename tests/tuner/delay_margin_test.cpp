@@ -23,7 +23,7 @@ constexpr int kDelay = 10;       // control periods
 plant::Model one_joint() {
   plant::ModelDescription d;
   d.fixed_base = true;
-  plant::DhLink l;
+  plant::Link l;
   l.a = 0.5;
   l.mass = 1.0;
   l.com = Eigen::Vector3d(-0.25, 0, 0);

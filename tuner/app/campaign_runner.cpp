@@ -55,8 +55,24 @@ void preflight(PreparedJob& p, const std::string& file) {
 
 }  // namespace
 
-PreparedJob prepare_job(const json& given, const std::string& file, const JobOverrides& o) {
+// The job with a relative plant.urdf.file made absolute (relative to the job file's folder),
+// so that the run folder's job.json resumes from any working directory.
+json with_absolute_urdf_path(const json& job, const std::string& file) {
+  if (file.empty() || !job.is_object() || !job.contains("plant") || !job["plant"].is_object() ||
+      !job["plant"].contains("urdf") || !job["plant"]["urdf"].is_object() ||
+      !job["plant"]["urdf"].contains("file") || !job["plant"]["urdf"]["file"].is_string())
+    return job;
+  const fs::path urdf = job["plant"]["urdf"]["file"].get<std::string>();
+  if (urdf.is_absolute()) return job;
+  json out = job;
+  out["plant"]["urdf"]["file"] =
+      fs::absolute(fs::path(file).parent_path() / urdf).lexically_normal().string();
+  return out;
+}
+
+PreparedJob prepare_job(const json& given_as_read, const std::string& file, const JobOverrides& o) {
   PreparedJob p;
+  const json given = with_absolute_urdf_path(given_as_read, file);
   p.given = given;
   p.job = jobs::parse(given, file);
   if (o.seed) p.job.seeds = {*o.seed};

@@ -13,6 +13,7 @@
 #include "plant/integrator.hpp"
 #include "plant/kinematics.hpp"
 #include "plant/model_json.hpp"
+#include "plant/urdf.hpp"
 
 namespace tuner_cli {
 namespace {
@@ -51,7 +52,8 @@ OpenLoopJob parse_job(const std::string& file, const json& j) {
   OpenLoopJob job;
   if (!j.is_object()) throw InputError(file, {{"", "a job must be a JSON object"}});
   std::vector<plant::ModelIssue> mi;
-  job.plant = plant::description_from_json(j.value("plant", json::object()), "/plant", &mi);
+  job.plant =
+      plant::description_from_job_json(j.value("plant", json::object()), "/plant", file, &mi);
   for (auto& i : mi) issues.push_back({i.path, i.message});
   if (j.contains("simulation")) {
     const json& s = j.at("simulation");

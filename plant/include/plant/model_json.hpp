@@ -11,11 +11,16 @@
 //               "wheel_torque_limit": N m, "wheel_friction": FRICTION,
 //               "frontal_area": m^2, "drag_coefficient": -, "centre_of_pressure": [m, m, m] },
 //     "arm": { "mount": { "position": [m, m, m], "rpy": [rad, rad, rad] },
-//              "links": [ { "a": m, "alpha": rad, "d": m, "theta_offset": rad, "mass": kg,
+//              "links": [ { "name": s, "type": "revolute" | "prismatic",
+//                           "origin": POSE, "axis": [-, -, -], "after": POSE,
+//                           "a": m, "alpha": rad, "d": m, "theta_offset": rad, "mass": kg,
 //                           "com": [m, m, m], "inertia": [[kg m^2 x3] x3] | "slender_rod",
 //                           "torque_limit": N m, "friction": FRICTION } ] },
 //     "payload": { "mass": kg, "offset": [m, m, m] } }
 //   FRICTION = { "coulomb": N m, "viscous": N m s/rad, "smoothing_velocity": rad/s }
+//   POSE = { "position": [m, m, m], "rpy": [rad, rad, rad], "rotation": [[-, -, -] x3] }
+// A job's plant section may also name a URDF file ("urdf"): the job loader expands it into
+// these fields first (plant/urdf.hpp, expand_urdf()).
 // When "links" is given it replaces the preset's links entirely.
 #pragma once
 
