@@ -104,6 +104,7 @@ void full_mass_matrix(const Model& model, const VecQS<S>& q, MatQS<S>& M, VecQS<
       }
       const Mat3<S> Rw = Rz * R[i + 1];
       add_body(M, G, l.mass, g, Jv, Jw, Mat3<S>(Rw * l.inertia.cast<S>() * Rw.transpose()));
+      M(qa + i, qa + i) += S(l.armature);  // reflected rotor inertia, on the joint's coordinate
     }
   }
 }

@@ -191,6 +191,10 @@ void mass_matrix_from_kinematics(const Lanes<S>& L, S* M) {
       Mbar(va + j, va + k) = e;
       Mbar(va + k, va + j) = e;
     }
+    // The drive's reflected rotor inertia acts on the joint's own coordinate only.
+    if (model.link(k).armature != 0.0)
+      Mbar(va + k, va + k) +=
+          L.get([k](const Model& m, const Data&) { return m.link(k).armature; });
   }
   if (model.fixed_base()) return;
   const BaseRatesT<S> br = base_rates(L);
@@ -307,6 +311,9 @@ void rnea_from_kinematics(const Lanes<S>& L, const S* eta, const std::type_ident
       nn = nn + N[i] + cross(c[i] - p[i], F[i]) + cross(next[i] - p[i], f);
       f += F[i];
       out[va + i] = L.prismatic(i) ? dot(f, z[i]) : dot(nn, z[i]);
+      if (kAccel && model.link(i).armature != 0.0)
+        out[va + i] +=
+            L.get([i](const Model& m, const Data&) { return m.link(i).armature; }) * acc(va + i);
     }
     Fx += f.x;
     Nz += nn.z + p[0].x * f.y - p[0].y * f.x;
@@ -491,7 +498,8 @@ void forward_dynamics_pair(const std::array<DynamicsLane, 2>& lanes) {
       throw std::invalid_argument(
           "forward_dynamics_pair: the two lanes' models differ in structure (nq " +
           std::to_string(m0.nq()) + " and " + std::to_string(m.nq()) + ", links " +
-          std::to_string(m0.num_links()) + " and " + std::to_string(m.num_links()) + ")");
+          std::to_string(m0.num_links()) + " and " + std::to_string(m.num_links()) +
+          (same_joint_types(m, m0) ? "" : ", joint types differ") + ")");
     }
     check_size("forward_dynamics_pair: q", d.q->size(), m.nq());
     check_size("forward_dynamics_pair: eta", d.eta->size(), nv);

@@ -93,6 +93,9 @@ std::vector<ModelIssue> validate(const ModelDescription& d) {
     check_positive(out, "/base/wheel_spin_inertia", b.wheel_spin_inertia);
     check_nonnegative(out, "/base/motor_inertia", b.motor_inertia);
     check_positive(out, "/base/wheel_torque_limit", b.wheel_torque_limit);
+    if (!(b.wheel_velocity_limit > 0.0))
+      out.push_back({"/base/wheel_velocity_limit",
+                     "must be > 0 (or omitted for none), got " + fmt(b.wheel_velocity_limit)});
     check_positive(out, "/base/traction_coefficient", b.traction_coefficient);
     if (!(b.drive_load_share > 0.0 && b.drive_load_share <= 1.0))
       out.push_back(
@@ -109,7 +112,7 @@ std::vector<ModelIssue> validate(const ModelDescription& d) {
     out.push_back({"/arm/links", "at most " + std::to_string(kMaxArmLinks) +
                                      " links are supported, got " +
                                      std::to_string(d.links.size())});
-  if (!d.mount.matrix().allFinite()) out.push_back({"/arm/mount", "must contain finite numbers"});
+  check_pose(out, "/arm/mount", d.mount);
   for (size_t i = 0; i < d.links.size(); ++i) {
     const Link& l = d.links[i];
     const std::string p = "/arm/links/" + std::to_string(i);
@@ -127,15 +130,25 @@ std::vector<ModelIssue> validate(const ModelDescription& d) {
     if (!(l.torque_limit > 0.0))  // +inf allowed: no saturation
       out.push_back({p + "/torque_limit",
                      "must be > 0 (or omitted for no limit), got " + fmt(l.torque_limit)});
+    check_nonnegative(out, p + "/armature", l.armature);
+    if (!(l.velocity_limit > 0.0))
+      out.push_back({p + "/velocity_limit",
+                     "must be > 0 (or omitted for none), got " + fmt(l.velocity_limit)});
     check_friction(out, p + "/friction", l.friction);
   }
+  // Coordinate names (a joint's name, or q<i+1>) must be unique and differ from the base's,
+  // and so must the effort names (tau_<name>: a joint called R would give the wheel's tau_R).
+  auto coordinate = [&d](size_t k) {
+    return d.links[k].name.empty() ? "q" + std::to_string(k + 1) : d.links[k].name;
+  };
   for (size_t i = 0; i < d.links.size(); ++i) {
     const std::string& name = d.links[i].name;
     if (name.empty()) continue;
-    const bool reserved =
-        name == "x" || name == "y" || name == "phi" || name == "theta_R" || name == "theta_L";
+    const bool reserved = name == "x" || name == "y" || name == "phi" || name == "theta_R" ||
+                          name == "theta_L" || name == "R" || name == "L";
     bool repeated = false;
-    for (size_t k = 0; k < i; ++k) repeated = repeated || d.links[k].name == name;
+    for (size_t k = 0; k < d.links.size(); ++k)
+      repeated = repeated || (k != i && coordinate(k) == name);
     if (reserved || repeated || name.find_first_of(" ,\"\n\t") != std::string::npos)
       out.push_back({"/arm/links/" + std::to_string(i) + "/name",
                      "must be unique, not a base coordinate name and free of spaces, commas "
@@ -236,10 +249,12 @@ Model::Model(ModelDescription description) : d_(std::move(description)) {
   nq_ = (d_.fixed_base ? 0 : 5) + n_;
   nv_ = (d_.fixed_base ? 0 : 2) + n_;
   torque_limits_.resize(nv_);
+  velocity_limits_.resize(nv_);
   friction_.clear();
   total_mass_ = 0.0;
   if (!d_.fixed_base) {
     torque_limits_(0) = torque_limits_(1) = d_.base.wheel_torque_limit;
+    velocity_limits_(0) = velocity_limits_(1) = d_.base.wheel_velocity_limit;
     friction_.push_back(d_.base.wheel_friction);
     friction_.push_back(d_.base.wheel_friction);
     total_mass_ += d_.base.chassis_mass + 2.0 * d_.base.wheel_mass;
@@ -249,6 +264,7 @@ Model::Model(ModelDescription description) : d_(std::move(description)) {
   }
   for (int i = 0; i < n_; ++i) {
     torque_limits_(arm_v_offset() + i) = links_[static_cast<size_t>(i)].torque_limit;
+    velocity_limits_(arm_v_offset() + i) = links_[static_cast<size_t>(i)].velocity_limit;
     friction_.push_back(links_[static_cast<size_t>(i)].friction);
     total_mass_ += links_[static_cast<size_t>(i)].mass;
     const Link& l = links_[static_cast<size_t>(i)];

@@ -147,8 +147,8 @@ ModelDescription description_from_json(const json& j, const std::string& pointer
     if (r.object(b, p,
                  {"chassis_mass", "chassis_yaw_inertia", "com_offset", "wheel_radius", "half_track",
                   "wheel_mass", "wheel_spin_inertia", "motor_inertia", "wheel_torque_limit",
-                  "traction_coefficient", "drive_load_share", "wheel_friction", "frontal_area",
-                  "drag_coefficient", "centre_of_pressure"})) {
+                  "wheel_velocity_limit", "traction_coefficient", "drive_load_share",
+                  "wheel_friction", "frontal_area", "drag_coefficient", "centre_of_pressure"})) {
       BaseParams& bp = d.base;
       r.number(b, "chassis_mass", p, &bp.chassis_mass);
       r.number(b, "chassis_yaw_inertia", p, &bp.chassis_yaw_inertia);
@@ -159,6 +159,7 @@ ModelDescription description_from_json(const json& j, const std::string& pointer
       r.number(b, "wheel_spin_inertia", p, &bp.wheel_spin_inertia);
       r.number(b, "motor_inertia", p, &bp.motor_inertia);
       r.number(b, "wheel_torque_limit", p, &bp.wheel_torque_limit);
+      r.number(b, "wheel_velocity_limit", p, &bp.wheel_velocity_limit);
       r.number(b, "traction_coefficient", p, &bp.traction_coefficient);
       r.number(b, "drive_load_share", p, &bp.drive_load_share);
       r.friction(b, "wheel_friction", p, &bp.wheel_friction);
@@ -192,7 +193,8 @@ ModelDescription description_from_json(const json& j, const std::string& pointer
             Link link;
             if (!r.object(l, lp,
                           {"name", "type", "origin", "axis", "a", "alpha", "d", "theta_offset",
-                           "after", "mass", "com", "inertia", "torque_limit", "friction"})) {
+                           "after", "mass", "com", "inertia", "armature", "torque_limit",
+                           "velocity_limit", "friction"})) {
               keep(link);
               continue;
             }
@@ -247,6 +249,8 @@ ModelDescription description_from_json(const json& j, const std::string& pointer
               }
             }
             r.number(l, "torque_limit", lp, &link.torque_limit);
+            r.number(l, "velocity_limit", lp, &link.velocity_limit);
+            r.number(l, "armature", lp, &link.armature);
             r.friction(l, "friction", lp, &link.friction);
             keep(link);
           }
@@ -319,29 +323,35 @@ json description_to_json(const ModelDescription& d) {
     if (l.axis != Eigen::Vector3d::UnitZ()) link["axis"] = v3(l.axis);
     if (l.after.matrix() != identity.matrix()) link["after"] = pose(l.after);
     if (std::isfinite(l.torque_limit)) link["torque_limit"] = l.torque_limit;  // omitted: no limit
+    if (std::isfinite(l.velocity_limit)) link["velocity_limit"] = l.velocity_limit;
+    if (l.armature != 0.0) link["armature"] = l.armature;
     links.push_back(link);
   }
   const BaseParams& b = d.base;
-  return json{{"fixed_base", d.fixed_base},
-              {"gravity", d.gravity},
-              {"base",
-               {{"chassis_mass", b.chassis_mass},
-                {"chassis_yaw_inertia", b.chassis_yaw_inertia},
-                {"com_offset", b.com_offset},
-                {"wheel_radius", b.wheel_radius},
-                {"half_track", b.half_track},
-                {"wheel_mass", b.wheel_mass},
-                {"wheel_spin_inertia", b.wheel_spin_inertia},
-                {"motor_inertia", b.motor_inertia},
-                {"wheel_torque_limit", b.wheel_torque_limit},
-                {"traction_coefficient", b.traction_coefficient},
-                {"drive_load_share", b.drive_load_share},
-                {"wheel_friction", fr(b.wheel_friction)},
-                {"frontal_area", b.frontal_area},
-                {"drag_coefficient", b.drag_coefficient},
-                {"centre_of_pressure", v3(b.centre_of_pressure)}}},
-              {"arm", {{"mount", pose(d.mount)}, {"links", links}}},
-              {"payload", {{"mass", d.payload.mass}, {"offset", v3(d.payload.offset)}}}};
+  json out{{"fixed_base", d.fixed_base},
+           {"gravity", d.gravity},
+           {"base",
+            {{"chassis_mass", b.chassis_mass},
+             {"chassis_yaw_inertia", b.chassis_yaw_inertia},
+             {"com_offset", b.com_offset},
+             {"wheel_radius", b.wheel_radius},
+             {"half_track", b.half_track},
+             {"wheel_mass", b.wheel_mass},
+             {"wheel_spin_inertia", b.wheel_spin_inertia},
+             {"motor_inertia", b.motor_inertia},
+             {"wheel_torque_limit", b.wheel_torque_limit},
+             {"traction_coefficient", b.traction_coefficient},
+             {"drive_load_share", b.drive_load_share},
+             {"wheel_friction", fr(b.wheel_friction)},
+             {"frontal_area", b.frontal_area},
+             {"drag_coefficient", b.drag_coefficient},
+             {"centre_of_pressure", v3(b.centre_of_pressure)}}},
+           {"arm", {{"mount", pose(d.mount)}, {"links", links}}},
+           {"payload", {{"mass", d.payload.mass}, {"offset", v3(d.payload.offset)}}}};
+  // Omitted when none is given, like torque_limit, so that such a description's hash stays.
+  if (std::isfinite(b.wheel_velocity_limit))
+    out["base"]["wheel_velocity_limit"] = b.wheel_velocity_limit;
+  return out;
 }
 
 std::string description_hash(const ModelDescription& d) {

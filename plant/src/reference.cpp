@@ -225,7 +225,10 @@ ArmJointReference::ArmJointReference(const Model& model, const ArmTask& task,
       if (!axes[static_cast<size_t>(k)] && std::abs(reached(k) - p(k)) > 1e-9)
         throw std::runtime_error(
             "arm task point at t = " + std::to_string(t) + " s: the IK's task axes leave out " +
-            "xyz"[k] + (ik.axes ? "" : " (a planar arm: every joint axis parallel to z of {0})") +
+            "xyz"[k] +
+            (ik.axes ? ""
+                     : std::string(" (a planar arm: every revolute joint axis parallel to ") +
+                           "xyz"[k] + " of {0})") +
             " and the end effector stays at " + "xyz"[k] + " = " + std::to_string(reached(k)) +
             " m, but the task point has " + "xyz"[k] + " = " + std::to_string(p(k)) + " m");
     const Eigen::MatrixXd J6 = arm_jacobian(model, q);

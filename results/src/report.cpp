@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <optional>
 #include <tuple>
 
 #include "plant/model_json.hpp"
@@ -70,18 +71,24 @@ std::string channel_plot(const json& record, const tuner::Trace& t, const tuner:
 }
 
 // Torque limit of every channel from the record's resolved plant (empty if unavailable).
-std::vector<double> torque_limits(const json& record) {
+// The record's resolved plant, or nullopt when it has none (or an invalid one).
+std::optional<plant::Model> record_plant(const json& record) {
   try {
     const json::json_pointer ptr("/job_resolved/plant");
-    if (!record.contains(ptr)) return {};
+    if (!record.contains(ptr)) return std::nullopt;
     std::vector<plant::ModelIssue> issues;
     const plant::ModelDescription d = plant::description_from_json(record[ptr], "", &issues);
-    if (!issues.empty()) return {};
-    const plant::Model m(d);
-    return {m.torque_limits().data(), m.torque_limits().data() + m.nv()};
+    if (!issues.empty()) return std::nullopt;
+    return plant::Model(d);
   } catch (const std::exception&) {
-    return {};
+    return std::nullopt;
   }
+}
+
+std::vector<double> torque_limits(const json& record) {
+  const std::optional<plant::Model> m = record_plant(record);
+  if (!m) return {};
+  return {m->torque_limits().data(), m->torque_limits().data() + m->nv()};
 }
 
 // Display group (with its rank in the table) and unit of a rollout metric
@@ -378,6 +385,8 @@ std::string render_report_html(const json& record, const ReportInputs& in) {
   // Tracking, errors, torques.
   std::string tracking, errors, torques;
   const std::vector<double> limits = torque_limits(record);
+  const std::optional<plant::Model> plant_model = record_plant(record);
+  const bool all_revolute = !plant_model || plant_model->all_revolute();
   for (const auto& st : in.traces) {
     if (!st.trace || st.trace->samples < 1) continue;
     const tuner::Trace& t = *st.trace;
@@ -412,12 +421,13 @@ std::string render_report_html(const json& record, const ReportInputs& in) {
     const int w = mobile ? 2 : 0;
     errors +=
         channel_plot(record, t, t.error, 0, w, "Wheel errors q_ref - q: " + name, "error (rad)");
-    errors +=
-        channel_plot(record, t, t.error, w, t.nv, "Joint errors q_ref - q: " + name, "error (rad)");
+    errors += channel_plot(record, t, t.error, w, t.nv, "Joint errors q_ref - q: " + name,
+                           all_revolute ? "error (rad)" : "error (rad; m for sliding joints)");
     torques += channel_plot(record, t, t.tau_applied, 0, w, "Wheel torques: " + name,
                             "torque (N m)", limits);
-    torques += channel_plot(record, t, t.tau_applied, w, t.nv, "Joint torques: " + name,
-                            "torque (N m)", limits);
+    torques +=
+        channel_plot(record, t, t.tau_applied, w, t.nv, "Joint torques: " + name,
+                     all_revolute ? "torque (N m)" : "torque (N m; N for sliding joints)", limits);
   }
   const std::string none = "<p class=\"note\">No trace of the best gains was recorded.</p>\n";
   b += "<section id=\"tracking\"><h2>Tracking of the best gains</h2>\n" +

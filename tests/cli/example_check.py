@@ -10,7 +10,8 @@ tuning cost: the gains a user of a comparison would take), from its diagnostics 
   - tuning cost < 1 and held-out cost < 1 (better than the reference PID, which costs 1 on a
     scenario that excites every term), and no worse than the untuned defaults;
   - on every tuning and held-out scenario, every channel: time at saturation <= 5 %, share of
-    steps whose torque increment reverses sign <= 0.2; every rollout completed;
+    steps whose torque increment reverses sign <= 0.2, speed within its rated speed (plant
+    velocity_limit, where the plant gives one); every rollout completed;
   - no term left unexcited by every tuning scenario.
 Prints one line per run and exits 1 listing every failed check.
 """
@@ -46,6 +47,8 @@ def check(run):
                 bad.append(f'{where}: {c["channel"]} saturated {c["saturation_fraction"]:.3f}')
             if not c["reversal_fraction"] <= 0.2:
                 bad.append(f'{where}: {c["channel"]} reversal fraction {c["reversal_fraction"]:.3f}')
+            if not c["peak_velocity_ratio"] <= 1.0:
+                bad.append(f'{where}: {c["channel"]} at {c["peak_velocity_ratio"]:.3g} x its rated speed')
     for f in d["flags"]:
         if f["code"] == "not_excited" and f["severity"] == "warning":
             bad.append(f'{who}: {f["message"]}')

@@ -22,7 +22,9 @@ assert given == os.path.join(src, "jobs/robots/ur5_like.urdf"), given
 links = json.load(open(f"{folder}/job.resolved.json"))["plant"]["arm"]["links"]
 assert [l["name"] for l in links] == ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
                                       "wrist_1_joint", "wrist_2_joint", "wrist_3_joint"], links
-assert all("origin" in l for l in links) and "axis" in links[1] and "after" in links[5], links
+# The first joint's frame is the arm frame {0} (the mount); the others keep their URDF origins.
+assert "origin" not in links[0] and all("origin" in l for l in links[1:]), links
+assert "axis" in links[1] and "after" in links[5] and links[5]["armature"] == 0.05, links
 print("job.json holds", given, "; resolved arm:", len(links), "joint frames")
 PY
 mkdir elsewhere && cd elsewhere && "$TUNER" validate "$folder/job.json"

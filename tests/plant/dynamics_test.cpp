@@ -65,9 +65,10 @@ ModelDescription random_spatial_arm(int n, std::uint64_t seed, bool fixed_base) 
   return d;
 }
 
-// The random spatial arm with general joint frames: random origins, axes and fixed tails, and
-// a prismatic third joint (tests/plant/joint_frames_test.cpp checks these frames against an
-// independent spatial-vector implementation).
+// The random spatial arm with general joint frames: random origins, axes and fixed tails, a
+// prismatic third joint and drive armatures on the second and third
+// (tests/plant/joint_frames_test.cpp checks these frames against an independent spatial-vector
+// implementation).
 ModelDescription random_general_arm(std::uint64_t seed, bool fixed_base) {
   ModelDescription d = random_spatial_arm(5, seed, fixed_base);
   d.name = "random_general";
@@ -80,6 +81,7 @@ ModelDescription random_general_arm(std::uint64_t seed, bool fixed_base) {
     l.axis =
         Eigen::Vector3d(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)).normalized();
     if (i == 2) l.type = JointType::prismatic;
+    if (i == 1 || i == 2) l.armature = 0.05 * static_cast<double>(i);  // kg m^2, kg
     if (i == 3) l.after = l.origin.inverse();
   }
   return d;

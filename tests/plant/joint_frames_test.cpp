@@ -67,6 +67,7 @@ ModelDescription random_general_arm(int n, std::uint64_t seed, bool fixed_base, 
     l.d = rng.uniform(-0.1, 0.1);
     l.theta_offset = rng.uniform(-0.5, 0.5);
     if (i % 2 == 1) l.after = random_pose(rng, 0.1);
+    l.armature = i % 3 == 0 ? rng.uniform(0.0, 0.2) : 0.0;
     l.mass = rng.uniform(0.2, 3.0);
     l.com = Eigen::Vector3d(rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1));
     l.inertia = random_inertia(rng);
@@ -126,10 +127,16 @@ TEST(JointFrames, FixedBaseDynamicsMatchIndependentSpatialAlgorithms) {
         qdd(i) = rng.uniform(-3, 3);
       }
       const Eigen::VectorXd qr = with_offsets(m, q);
-      const Eigen::MatrixXd M_ref = reference::mass_matrix(chain, qr);
+      // The reference has no drives: the armature is added on the diagonal, as a constant
+      // inertia of each joint's own coordinate.
+      Eigen::VectorXd armature(6);
+      for (int i = 0; i < 6; ++i) armature(i) = m.link(i).armature;
+      const Eigen::MatrixXd M_ref =
+          reference::mass_matrix(chain, qr) + Eigen::MatrixXd(armature.asDiagonal());
       const Eigen::VectorXd h_ref =
           reference::inverse_dynamics(chain, qr, qd, Eigen::VectorXd::Zero(6), g);
-      const Eigen::VectorXd tau_ref = reference::inverse_dynamics(chain, qr, qd, qdd, g);
+      const Eigen::VectorXd tau_ref = reference::inverse_dynamics(chain, qr, qd, qdd, g) +
+                                      Eigen::VectorXd(armature.cwiseProduct(Eigen::VectorXd(qdd)));
       worst_M = std::max(worst_M, rel_err(reduced_mass_matrix(m, data, q), M_ref));
       worst_h = std::max(worst_h, rel_err(nonlinear_effects(m, data, q, qd), h_ref));
       worst_tau = std::max(worst_tau, rel_err(inverse_dynamics(m, data, q, qd, qdd), tau_ref));
@@ -270,7 +277,7 @@ TEST(JointFrames, InvalidFramesAreReportedWithTheirField) {
   ModelDescription d = random_general_arm(2, 51, true, 0u);
   d.links[0].axis = Eigen::Vector3d(1.0, 1.0, 0.0);
   d.links[1].origin.linear() = 2.0 * Eigen::Matrix3d::Identity();
-  d.links[1].name = d.links[0].name;
+  d.links[1].name = "R";  // its effort would be called tau_R, the right wheel's
   const std::vector<ModelIssue> issues = validate(d);
   auto has = [&](const std::string& path) {
     for (const ModelIssue& i : issues)

@@ -13,6 +13,7 @@
 #include "plant/kinematics.hpp"
 #include "plant/model.hpp"
 #include "plant/reference.hpp"
+#include "plant/urdf.hpp"
 
 namespace plant {
 namespace {
@@ -179,8 +180,16 @@ TEST(InverseKinematics, TaskAxesFollowTheArm) {
 // from the reference's default start (0.2, 0.6, -0.6, 0, ...) to the tolerance, on the arm's
 // own task axes; the true end-effector error (all three axes) is within 1e-12 m.
 TEST(InverseKinematics, ThousandRandomReachableTargetsConvergeFromOneStart) {
-  const Model arms[3] = {Model(default_description()), spatial_arm(), spatial_three_link_arm()};
-  for (int a = 0; a < 3; ++a) {
+  // The fourth arm: the UR5-like URDF (general joint frames, a redundant 6-joint arm).
+  std::vector<ModelIssue> issues;
+  const ModelDescription ur5 = description_from_job_json(
+      nlohmann::json::parse(R"({"urdf": {"file": "ur5_like.urdf", "tip_link": "tool0",
+                                         "base_link": "base_link"}})"),
+      "/plant", std::string(TUNER_SOURCE_DIR) + "/jobs/robots/job.json", &issues);
+  ASSERT_TRUE(issues.empty());
+  const Model arms[4] = {Model(default_description()), spatial_arm(), spatial_three_link_arm(),
+                         Model(ur5)};
+  for (int a = 0; a < 4; ++a) {
     const Model& m = arms[a];
     const int n = m.num_links();
     common::Rng rng(100 + static_cast<std::uint64_t>(a));

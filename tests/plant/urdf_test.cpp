@@ -16,6 +16,7 @@
 #include "plant/dynamics.hpp"
 #include "plant/kinematics.hpp"
 #include "plant/model.hpp"
+#include "plant/model_json.hpp"
 #include "plant/urdf.hpp"
 
 namespace plant {
@@ -71,6 +72,9 @@ TEST(Urdf, DefaultRobotReproducesThePresetDynamics) {
                                     end_effector_pose_world(a, q).matrix()));
   }
   EXPECT_LT(worst, 1e-12);
+  // Frame {0} is the first joint's frame, as the preset's mount: arm task points mean the same.
+  EXPECT_LT((b.mount().matrix() - a.mount().matrix()).cwiseAbs().maxCoeff(), 1e-15);
+  EXPECT_TRUE(b.standard_dh(0));
   std::cout << "default robot URDF vs preset: largest relative difference " << worst << "\n";
 }
 
@@ -176,6 +180,31 @@ TEST(Urdf, Ur5LikeArmMatchesIndependentSpatialAlgorithms) {
             << ", tool pose " << worst_pose << " m\n";
 }
 
+// The imported descriptions' JSON form (what a resolved job and a gain file hold) is a fixed
+// point: the general joint frames come back bit for bit, so the hash identifies the robot.
+TEST(Urdf, ImportedDescriptionJsonIsAFixedPoint) {
+  for (const json& section :
+       {default_robot_section(),
+        json::parse(R"({"urdf": {"file": "ur5_like.urdf", "tip_link": "tool0"}})")}) {
+    std::vector<ModelIssue> issues;
+    const ModelDescription d = load(section, &issues);
+    ASSERT_TRUE(issues.empty()) << issues[0].path << ": " << issues[0].message;
+    const ModelDescription back = description_from_json(description_to_json(d), "/plant", &issues);
+    ASSERT_TRUE(issues.empty()) << issues[0].path << ": " << issues[0].message;
+    EXPECT_EQ(description_to_json(back), description_to_json(d));
+    EXPECT_EQ(description_hash(back), description_hash(d));
+    ASSERT_EQ(back.links.size(), d.links.size());
+    for (size_t i = 0; i < d.links.size(); ++i) {
+      EXPECT_EQ(back.links[i].origin.matrix(), d.links[i].origin.matrix()) << i;
+      EXPECT_EQ(back.links[i].after.matrix(), d.links[i].after.matrix()) << i;
+      EXPECT_EQ(back.links[i].axis, d.links[i].axis) << i;
+      EXPECT_EQ(back.links[i].name, d.links[i].name) << i;
+      EXPECT_EQ(back.links[i].velocity_limit, d.links[i].velocity_limit) << i;
+    }
+    EXPECT_EQ(back.mount.matrix(), d.mount.matrix());
+  }
+}
+
 TEST(Urdf, OtherFieldsOverrideTheUrdf) {
   json plant = default_robot_section();
   plant["base"] = {{"traction_coefficient", 0.8}, {"wheel_friction", {{"coulomb", 0.2}}}};
@@ -223,6 +252,77 @@ std::string two_link_robot(const std::string& second_joint_type,
 </robot>)";
 }
 
+// A chain with a prismatic joint and a fixed joint between two moving ones (its link merged into
+// the first, its transform into the second's origin) against the spatial reference built from
+// urdfdom's data by hand.
+TEST(Urdf, PrismaticJointAndAFixedJointBetweenMovingOnesMatchTheReference) {
+  const std::string text = R"(<robot name="slider">
+  <link name="base"/>
+  <joint name="turn" type="revolute"><parent link="base"/><child link="l1"/>
+    <origin xyz="0.1 0 0.2" rpy="0.2 0 0.1"/><axis xyz="0 0 1"/><limit effort="30" velocity="2" lower="-3" upper="3"/></joint>
+  <link name="l1"><inertial><origin xyz="0.05 0 0.01" rpy="0 0.3 0"/><mass value="2"/>
+    <inertia ixx="0.02" ixy="0.001" ixz="0" iyy="0.03" iyz="0" izz="0.025"/></inertial></link>
+  <joint name="bracket" type="fixed"><parent link="l1"/><child link="l1b"/><origin xyz="0.3 0 0" rpy="0 0.5 0"/></joint>
+  <link name="l1b"><inertial><mass value="0.5"/><inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/></inertial></link>
+  <joint name="slide" type="prismatic"><parent link="l1b"/><child link="l2"/>
+    <origin xyz="0 0.05 0" rpy="0 0 0.4"/><axis xyz="1 0 0"/><limit effort="100" velocity="0.5" lower="0" upper="0.4"/></joint>
+  <link name="l2"><inertial><origin xyz="0.02 0.01 0" rpy="0 0 0"/><mass value="1.2"/>
+    <inertia ixx="0.004" ixy="0" ixz="0.0002" iyy="0.005" iyz="0" izz="0.006"/></inertial></link>
+  <joint name="tip" type="fixed"><parent link="l2"/><child link="tool"/><origin xyz="0.1 0 0" rpy="0 0 0.7"/></joint>
+  <link name="tool"/>
+</robot>)";
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("urdf_slider_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "slider.urdf") << text;
+  std::vector<ModelIssue> issues;
+  const ModelDescription d =
+      load(json::parse(R"({"urdf": {"file": "slider.urdf", "tip_link": "tool"}})"), &issues,
+           dir.string());
+  std::filesystem::remove_all(dir);
+  ASSERT_TRUE(issues.empty()) << issues[0].path << ": " << issues[0].message;
+  const Model m(d);
+  ASSERT_EQ(m.num_links(), 2);
+  EXPECT_EQ(m.link(1).type, JointType::prismatic);
+  EXPECT_EQ(m.link(1).torque_limit, 100.0);
+  EXPECT_EQ(m.link(1).velocity_limit, 0.5);
+  EXPECT_TRUE(m.prismatic_channel(1));
+
+  const urdf::ModelInterfaceSharedPtr u = urdf::parseURDF(text);
+  ASSERT_TRUE(u);
+  auto origin = [&](const char* j) {
+    return pose(u->getJoint(j)->parent_to_joint_origin_transform);
+  };
+  std::vector<reference::Body> chain(2);
+  chain[0].origin = origin("turn");
+  chain[0].axis = Eigen::Vector3d::UnitZ();
+  chain[0].type = reference::Joint::revolute;
+  from_spatial(spatial_inertia(*u->getLink("l1"), Eigen::Isometry3d::Identity()) +
+                   spatial_inertia(*u->getLink("l1b"), origin("bracket")),
+               &chain[0]);
+  chain[1].origin = origin("bracket") * origin("slide");
+  chain[1].axis = Eigen::Vector3d::UnitX();
+  chain[1].type = reference::Joint::prismatic;
+  from_spatial(spatial_inertia(*u->getLink("l2"), Eigen::Isometry3d::Identity()), &chain[1]);
+  Data data(m);
+  common::Rng rng(11);
+  for (int trial = 0; trial < 20; ++trial) {
+    VecQ q(2);
+    VecV qd(2);
+    q << rng.uniform(-3, 3), rng.uniform(-0.5, 0.5);
+    qd << rng.uniform(-2, 2), rng.uniform(-1, 1);
+    const Eigen::VectorXd qe = q, qde = qd;
+    EXPECT_LT(rel_err(reduced_mass_matrix(m, data, q), reference::mass_matrix(chain, qe)), 1e-12);
+    EXPECT_LT(rel_err(nonlinear_effects(m, data, q, qd),
+                      reference::inverse_dynamics(chain, qe, qde, Eigen::VectorXd::Zero(2),
+                                                  Eigen::Vector3d(0, 0, -9.81))),
+              1e-12);
+    const Eigen::Isometry3d tool = reference::body_pose(chain, qe, 1) * origin("tip");
+    EXPECT_LT((end_effector_pose_world(m, q).matrix() - tool.matrix()).cwiseAbs().maxCoeff(),
+              1e-14);
+  }
+}
+
 bool mentions(const std::vector<ModelIssue>& issues, const std::string& path,
               const std::string& text) {
   for (const ModelIssue& i : issues)
@@ -250,6 +350,22 @@ TEST(Urdf, WhatThePlantCannotRepresentIsReportedByName) {
   EXPECT_TRUE(mentions(one_wheel, "/plant/urdf/wheels/left", "is required"));
   auto missing = issues_of("<robot name=\"r\"><link name=\"a\"/>", {{"tip_link", "a"}});
   EXPECT_TRUE(mentions(missing, "/plant/urdf/file", "not a valid URDF"));
+  // Nine moving joints: more than the plant holds.
+  std::string nine = "<robot name=\"n\"><link name=\"l0\"/>";
+  for (int i = 1; i <= 9; ++i)
+    nine += "<joint name=\"j" + std::to_string(i) + "\" type=\"continuous\"><parent link=\"l" +
+            std::to_string(i - 1) + "\"/><child link=\"l" + std::to_string(i) +
+            "\"/><axis xyz=\"0 0 1\"/></joint><link name=\"l" + std::to_string(i) +
+            "\"><inertial><mass value=\"1\"/><inertia ixx=\"0.01\" ixy=\"0\" ixz=\"0\" "
+            "iyy=\"0.01\" iyz=\"0\" izz=\"0.01\"/></inertial></link>";
+  nine += "</robot>";
+  EXPECT_TRUE(
+      mentions(issues_of(nine, {{"tip_link", "l9"}}), "/plant/urdf/tip_link", "9 moving joints"));
+  // A chassis whose centre of mass is off the base's x axis.
+  std::string off = two_link_robot("revolute");
+  off.replace(off.find("<mass value=\"5\"/>"), 17, "<origin xyz=\"0 0.05 0\"/><mass value=\"5\"/>");
+  EXPECT_TRUE(mentions(issues_of(off, {{"tip_link", "l2"}, {"wheels", wheels}}), "/plant/urdf",
+                       "to the side of the base's x axis"));
   std::vector<ModelIssue> none;
   load(json::parse(R"({"urdf": {"file": "no_such.urdf", "tip_link": "x"}, "preset": "default"})"),
        &none);

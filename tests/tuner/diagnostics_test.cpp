@@ -79,13 +79,18 @@ TEST(Diagnostics, FlagsFollowTheirThresholdsAndPassOnlyWithoutWarnings) {
 }
 
 TEST(Diagnostics, ChannelFiguresOfASyntheticTrace) {
-  const plant::Model model(plant::default_description());
+  plant::ModelDescription desc = plant::default_description();
+  desc.links[0].velocity_limit = 2.0;  // rad/s; the others have none
+  const plant::Model model(desc);
   Trace tr;
   tr.nv = model.nv();
   tr.samples = 101;
   tr.t.resize(101);
   tr.tau_cmd.setZero(tr.nv, 101);
   tr.tau_applied.setZero(tr.nv, 101);
+  tr.peak_speed.assign(static_cast<size_t>(tr.nv), 0.0);
+  tr.peak_speed[2] = 3.0;   // joint 1 at 1.5 x its rated speed
+  tr.peak_speed[0] = 50.0;  // wheel R fast, but it has no rated speed
   for (int k = 0; k <= 100; ++k) {
     tr.t[static_cast<size_t>(k)] = 0.01 * k;
     // Wheel R: a period-2 cycle between the limits, commanded at twice the limit.
@@ -104,6 +109,8 @@ TEST(Diagnostics, ChannelFiguresOfASyntheticTrace) {
   EXPECT_DOUBLE_EQ(ch[2].saturation_fraction, 0.0);
   EXPECT_NEAR(ch[2].peak_ratio, 2.0 / model.torque_limits()(2), 1e-12);
   EXPECT_NEAR(ch[2].total_variation_per_s, 2.0, 1e-12);
+  EXPECT_DOUBLE_EQ(ch[2].peak_velocity_ratio, 1.5);
+  EXPECT_DOUBLE_EQ(ch[0].peak_velocity_ratio, 0.0);
 }
 
 TEST(Diagnostics, EveryRunCarriesThemAndTheDefaultsAreScoredWithTheFinalDraws) {

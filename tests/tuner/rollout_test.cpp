@@ -158,6 +158,20 @@ TEST(RolloutTest, SameInputsGiveBitIdenticalTrace) {
   EXPECT_TRUE(traces_identical(a, b));
 }
 
+// The peak speed per channel (what the velocity_limit diagnostic reads, recorded also when the
+// velocities are not) is the largest |eta| of the recorded velocities.
+TEST(RolloutTest, PeakSpeedIsTheLargestRecordedSpeed) {
+  tuner::Trace tr;
+  run("pid", ControllerSettings{}, tuner::Scenario{}, &tr);
+  ASSERT_EQ(tr.peak_speed.size(), static_cast<size_t>(tr.nv));
+  for (int c = 0; c < tr.nv; ++c) {
+    double peak = 0.0;
+    for (double v : tr.row(tr.eta, c)) peak = std::max(peak, std::abs(v));
+    EXPECT_EQ(tr.peak_speed[static_cast<size_t>(c)], peak) << c;
+    EXPECT_GT(peak, 0.0) << c;
+  }
+}
+
 TEST(RolloutTest, NoisyScenarioIsDeterministicInItsSeed) {
   tuner::Scenario sc;
   sc.noise.position = 1e-3;

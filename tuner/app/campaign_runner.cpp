@@ -63,7 +63,7 @@ json with_absolute_urdf_path(const json& job, const std::string& file) {
       !job["plant"]["urdf"].contains("file") || !job["plant"]["urdf"]["file"].is_string())
     return job;
   const fs::path urdf = job["plant"]["urdf"]["file"].get<std::string>();
-  if (urdf.is_absolute()) return job;
+  if (urdf.empty() || urdf.is_absolute()) return job;  // "": the validator says what is wrong
   json out = job;
   out["plant"]["urdf"]["file"] =
       fs::absolute(fs::path(file).parent_path() / urdf).lexically_normal().string();

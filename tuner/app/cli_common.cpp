@@ -50,20 +50,28 @@ void write_file_atomically(const std::string& path, const std::string& content) 
 
 std::vector<std::string> q_columns(const plant::Model& model) {
   std::vector<std::string> out;
-  for (size_t i = 0; i < model.q_names().size(); ++i)
-    out.push_back(model.q_names()[i] + (!model.fixed_base() && i < 2 ? "_m" : "_rad"));
+  const int arm = model.arm_q_offset();
+  for (int i = 0; i < static_cast<int>(model.q_names().size()); ++i) {
+    const bool metres = (!model.fixed_base() && i < 2) ||
+                        (i >= arm && model.prismatic_channel(model.arm_v_offset() + i - arm));
+    out.push_back(model.q_names()[static_cast<size_t>(i)] + (metres ? "_m" : "_rad"));
+  }
   return out;
 }
 
 std::vector<std::string> v_columns(const plant::Model& model) {
   std::vector<std::string> out;
-  for (const auto& n : model.v_names()) out.push_back(n + "_rad_s");
+  for (int v = 0; v < model.nv(); ++v)
+    out.push_back(model.v_names()[static_cast<size_t>(v)] +
+                  (model.prismatic_channel(v) ? "_m_s" : "_rad_s"));
   return out;
 }
 
 std::vector<std::string> tau_columns(const plant::Model& model) {
   std::vector<std::string> out;
-  for (const auto& n : model.tau_names()) out.push_back(n + "_Nm");
+  for (int v = 0; v < model.nv(); ++v)
+    out.push_back(model.tau_names()[static_cast<size_t>(v)] +
+                  (model.prismatic_channel(v) ? "_N" : "_Nm"));
   return out;
 }
 

@@ -116,9 +116,9 @@ std::map<std::string, double> rollout_metrics(const jobs::ExperimentSpec& spec,
 // smallest population of any optimizer (pagmo's SADE: 7).
 constexpr std::int64_t kMinScaledBudget = 14;
 json scaled_job(const jobs::ExperimentSpec& spec, std::size_t i, double scale,
-                std::int64_t* full_budget) {
+                std::int64_t* full_budget, const std::string& file) {
   json job = spec.variant_job(i);
-  const jobs::JobSpec parsed = jobs::parse(job);
+  const jobs::JobSpec parsed = jobs::parse(job, file);  // file: the base of relative URDF paths
   *full_budget = parsed.budget.evaluations;
   std::int64_t budget = std::max<std::int64_t>(
       kMinScaledBudget, std::llround(static_cast<double>(*full_budget) * scale));
@@ -193,7 +193,8 @@ int run_experiment(const ExperimentOptions& opt) {
     out.name = v.name;
     out.tuned = v.tuned();
     std::int64_t full_budget = 0;
-    const json job = scaled_job(spec, static_cast<size_t>(vi), opt.budget_scale, &full_budget);
+    const json job =
+        scaled_job(spec, static_cast<size_t>(vi), opt.budget_scale, &full_budget, opt.file);
     run.full_budget = std::max(run.full_budget, full_budget);
     JobOverrides ov;
     ov.threads = opt.threads;

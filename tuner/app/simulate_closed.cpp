@@ -79,7 +79,11 @@ int run_simulate_closed_loop(const SimulateOptions& o, const json& given) {
     for (const auto& n : q_columns(nominal)) csv << ',' << n;
     for (const auto& n : v_columns(nominal)) csv << ',' << n;
     csv << ",x_ref_m,y_ref_m,heading_ref_rad";
-    for (const auto& n : nominal.v_names()) csv << ",error_" << n.substr(0, n.size() - 4) << "_rad";
+    for (int v = 0; v < nominal.nv(); ++v) {
+      const std::string& n = nominal.v_names()[static_cast<size_t>(v)];
+      csv << ",error_" << n.substr(0, n.size() - 4)
+          << (nominal.prismatic_channel(v) ? "_m" : "_rad");
+    }
     for (const auto& n : tau_columns(nominal)) csv << ",cmd_" << n;
     for (const auto& n : tau_columns(nominal)) csv << ',' << n;
     csv << ",lateral_error_m,ee_error_m";

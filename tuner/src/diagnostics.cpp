@@ -46,6 +46,9 @@ std::vector<ChannelDiagnostics> channel_diagnostics(const Trace& tr, const plant
     d.peak_ratio = limited ? max_abs(tc) / limit : 0.0;
     d.total_variation_per_s = T > 0.0 ? chattering(t, ta) : 0.0;
     d.reversal_fraction = reversal_fraction(ta, reversal_deadband(limit));
+    const double rated = model.velocity_limits()(c);
+    const bool known = std::isfinite(rated) && c < static_cast<int>(tr.peak_speed.size());
+    d.peak_velocity_ratio = known ? tr.peak_speed[static_cast<size_t>(c)] / rated : 0.0;
     out.push_back(d);
   }
   return out;
@@ -148,6 +151,12 @@ void add_flags(Diagnostics* d) {
                  g3(c.peak_ratio) + " x the limit)",
              "raise objective.penalties.saturation, lower the gain bounds, or soften the "
              "reference (reference.base.max_acceleration)");
+      if (c.peak_velocity_ratio > 1.0)
+        flag("warning", "velocity_limit",
+             c.channel + " reaches " + g3(c.peak_velocity_ratio) + " x its rated speed on " +
+                 where + " (plant velocity_limit)",
+             "the joint cannot follow at this speed: slow the reference (arm period, base "
+             "speed), lower the gains' upper bounds, or check the plant's velocity_limit");
       if (c.reversal_fraction > th.reversal)
         flag("warning", "reversal",
              c.channel + ": the torque increment reverses sign at " + pct(c.reversal_fraction) +
@@ -288,6 +297,7 @@ json Diagnostics::to_json() const {
       channels.push_back({{"channel", c.channel},
                           {"saturation_fraction", num(c.saturation_fraction)},
                           {"peak_ratio", num(c.peak_ratio)},
+                          {"peak_velocity_ratio", num(c.peak_velocity_ratio)},
                           {"total_variation_per_s", num(c.total_variation_per_s)},
                           {"reversal_fraction", num(c.reversal_fraction)}});
     auto term_refs = [](const std::vector<ScenarioDiagnostics::TermReference>& v) {

@@ -54,6 +54,7 @@ void allocate(Trace& tr, int nq, int nv, int cap, int rbf_dim, bool metrics_only
   }
   tr.along_track.clear();
   tr.lateral.clear();
+  tr.peak_speed.assign(static_cast<size_t>(nv), 0.0);
   tr.rbf_dim = tr.record_rbf ? rbf_dim : 0;
   tr.rbf_input.setZero(tr.rbf_dim * nv, tr.rbf_dim > 0 ? cap : 0);
   tr.rbf_residual.setZero(tr.rbf_dim > 0 ? nv : 0, tr.rbf_dim > 0 ? cap : 0);
@@ -469,6 +470,9 @@ void RolloutRun::Impl::sample() {
   tr.t[static_cast<size_t>(k)] = t;
   tr.q.col(k) = x.q;
   if (record_all) tr.eta.col(k) = x.eta;
+  for (int c = 0; c < nv; ++c)
+    tr.peak_speed[static_cast<size_t>(c)] =
+        std::max(tr.peak_speed[static_cast<size_t>(c)], std::abs(x.eta(c)));
   tr.base_ref(0, k) = in.base.p.x();
   tr.base_ref(1, k) = in.base.p.y();
   tr.base_ref(2, k) = in.base.heading;

@@ -64,6 +64,9 @@ struct BaseParams {
   /// the yaw inertia of the robot as 2 I_m.
   double motor_inertia = 0.0023;
   double wheel_torque_limit = 10.0;  ///< N m, symmetric saturation of each wheel motor.
+  /// rad/s, the wheels' rated speed (> 0; +inf: none). Not enforced by the plant: the
+  /// deployability diagnostics flag tuned gains that exceed it.
+  double wheel_velocity_limit = std::numeric_limits<double>::infinity();
   /// -, tyre-floor friction coefficient mu: a wheel keeps traction while the longitudinal
   /// force it must transmit stays below mu times its normal load (0.6: rubber on a dry
   /// indoor floor; docs/plant.md, Traction).
@@ -109,6 +112,13 @@ struct Link {
   Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();  ///< kg m^2 about the CoM, frame {i} axes.
   /// N m (revolute) or N (prismatic), > 0; +inf: no saturation.
   double torque_limit = std::numeric_limits<double>::infinity();
+  /// rad/s (m/s prismatic), > 0; +inf: none. The joint's rated speed (a URDF <limit
+  /// velocity>): not enforced by the plant, flagged by the deployability diagnostics.
+  double velocity_limit = std::numeric_limits<double>::infinity();
+  /// kg m^2 (kg prismatic), >= 0: the drive's rotor inertia reflected through its gear, N^2
+  /// I_rotor, added to the joint's own diagonal entry of M (what a URDF has no field for; on a
+  /// geared arm it often exceeds the link's own inertia about the axis).
+  double armature = 0.0;
   Friction friction{};  ///< In N and N s/m for a prismatic joint.
 
   /// True when the joint is a plain standard-DH revolute joint (identity origin, z axis): the
@@ -184,6 +194,12 @@ class Model {
   bool has_after(int i) const { return has_after_[static_cast<size_t>(i)]; }
   /// True when every joint is revolute (all coordinates in rad).
   bool all_revolute() const { return all_revolute_; }
+  /// True when independent velocity `v` (0..nv-1) is a prismatic joint's (m/s; its
+  /// coordinate in m, its effort in N) rather than a wheel's or a revolute joint's.
+  bool prismatic_channel(int v) const {
+    const int i = v - arm_v_offset();
+    return i >= 0 && i < n_ && links_[static_cast<size_t>(i)].type == JointType::prismatic;
+  }
 
   /// Index of the first arm coordinate in q and in eta.
   int arm_q_offset() const { return d_.fixed_base ? 0 : 5; }
@@ -191,6 +207,8 @@ class Model {
 
   /// Torque limits per input (size nv), N m.
   const VecV& torque_limits() const { return torque_limits_; }
+  /// Rated speeds per independent velocity (size nv; +inf where none is given).
+  const VecV& velocity_limits() const { return velocity_limits_; }
   /// Friction per input channel (size nv).
   const Friction& friction(int input) const { return friction_[static_cast<size_t>(input)]; }
 
@@ -211,7 +229,7 @@ class Model {
   std::array<bool, kMaxArmLinks> standard_dh_{}, has_after_{};
   bool all_revolute_ = true;
   int n_ = 0, nq_ = 0, nv_ = 0;
-  VecV torque_limits_;
+  VecV torque_limits_, velocity_limits_;
   std::vector<Friction> friction_;
   double total_mass_ = 0.0;
   std::vector<std::string> q_names_, v_names_, tau_names_;

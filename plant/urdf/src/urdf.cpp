@@ -1,5 +1,6 @@
 #include "plant/urdf.hpp"
 
+#include "common/read_file.hpp"
 #include "plant/model_json.hpp"
 
 #include <console_bridge/console.h>
@@ -149,9 +150,15 @@ urdf::ModelInterfaceSharedPtr parse_urdf(const std::string& text, std::string* m
   static std::mutex mutex;
   const std::lock_guard<std::mutex> lock(mutex);
   CollectingHandler handler;
-  console_bridge::useOutputHandler(&handler);
-  urdf::ModelInterfaceSharedPtr model = urdf::parseURDF(text);
-  console_bridge::restorePreviousOutputHandler();
+  struct Restore {  // the previous handler comes back however the parse ends
+    explicit Restore(console_bridge::OutputHandler* h) { console_bridge::useOutputHandler(h); }
+    ~Restore() { console_bridge::restorePreviousOutputHandler(); }
+  };
+  urdf::ModelInterfaceSharedPtr model;
+  {
+    const Restore restore(&handler);
+    model = urdf::parseURDF(text);
+  }
   *messages = handler.messages;
   return model;
 }
@@ -174,15 +181,17 @@ ModelDescription description_from_urdf(const UrdfSource& src, const std::string&
   d.links.clear();
   std::filesystem::path path(src.file);
   if (path.is_relative() && !base_dir.empty()) path = std::filesystem::path(base_dir) / path;
-  std::ifstream in(path);
-  if (!in) {
-    fail("/file", "cannot read \"" + path.string() + "\"");
+  std::string why;
+  const std::optional<std::string> text = std::filesystem::is_regular_file(path)
+                                              ? common::read_bounded_file(path.string(), &why)
+                                              : std::optional<std::string>();
+  if (!text) {
+    fail("/file", "cannot read \"" + path.string() + "\" (" +
+                      (why.empty() ? "not a regular file" : why) + ")");
     return d;
   }
-  std::stringstream text;
-  text << in.rdbuf();
   std::string messages;
-  const urdf::ModelInterfaceSharedPtr model = parse_urdf(text.str(), &messages);
+  const urdf::ModelInterfaceSharedPtr model = parse_urdf(*text, &messages);
   if (!model || !model->getRoot()) {
     fail("/file", "\"" + path.string() + "\" is not a valid URDF (urdfdom: " +
                       (messages.empty() ? "no robot in it" : messages) + ")");
@@ -265,6 +274,7 @@ ModelDescription description_from_urdf(const UrdfSource& src, const std::string&
       }
       l.axis = axis.normalized();
       if (j->limits && j->limits->effort > 0.0) l.torque_limit = j->limits->effort;
+      if (j->limits && j->limits->velocity > 0.0) l.velocity_limit = j->limits->velocity;
       if (j->dynamics) {
         l.friction.viscous = j->dynamics->damping;
         l.friction.coulomb = j->dynamics->friction;
@@ -275,6 +285,15 @@ ModelDescription description_from_urdf(const UrdfSource& src, const std::string&
     }
     if (!lumps.empty())  // the child and what hangs off it, except the chain's next joint
       merge_subtree(child, pending, on_chain, &lumps.back());
+  }
+  for (const auto& [joint, value] : src.armature) {
+    bool found = false;
+    for (Link& l : d.links) {
+      if (l.name != joint) continue;
+      l.armature = value;
+      found = true;
+    }
+    if (!found) fail("/armature/" + joint, "no moving joint \"" + joint + "\" on the arm's chain");
   }
   // The last link's frame is the tip link's: the fixed joints after the last moving joint are
   // its tail, and its inertial data are expressed in the tip frame.
@@ -300,7 +319,8 @@ ModelDescription description_from_urdf(const UrdfSource& src, const std::string&
   const bool mobile = !src.right_wheel_joint.empty() || !src.left_wheel_joint.empty();
   d.fixed_base = !mobile;
   if (!mobile) {
-    d.mount = root_T_base;
+    d.mount = root_T_base * d.links.front().origin;
+    d.links.front().origin = Eigen::Isometry3d::Identity();
     return d;
   }
   struct Wheel {
@@ -401,6 +421,7 @@ ModelDescription description_from_urdf(const UrdfSource& src, const std::string&
   b.motor_inertia = right.lump.I(0, 0);
   const urdf::Joint& rj = *right.joint;
   if (rj.limits && rj.limits->effort > 0.0) b.wheel_torque_limit = rj.limits->effort;
+  if (rj.limits && rj.limits->velocity > 0.0) b.wheel_velocity_limit = rj.limits->velocity;
   b.wheel_friction = Friction{};
   if (rj.dynamics) {
     b.wheel_friction.viscous = rj.dynamics->damping;
@@ -424,7 +445,8 @@ ModelDescription description_from_urdf(const UrdfSource& src, const std::string&
   b.chassis_mass = chassis.m;
   b.com_offset = chassis.c.x();
   b.chassis_yaw_inertia = chassis.I(2, 2);
-  d.mount = root_T_B.inverse() * root_T_base;
+  d.mount = root_T_B.inverse() * root_T_base * d.links.front().origin;
+  d.links.front().origin = Eigen::Isometry3d::Identity();
   return d;
 }
 
@@ -468,7 +490,21 @@ nlohmann::json expand_urdf(const nlohmann::json& j, const std::string& pointer,
     else
       add(p + "/" + key, "must be a number > 0 (m)");
   };
-  known(u, up, {"file", "base_link", "tip_link", "wheels"});
+  known(u, up, {"file", "base_link", "tip_link", "wheels", "armature"});
+  if (u.contains("armature")) {
+    const json& a = u.at("armature");
+    if (!a.is_object()) {
+      add(up + "/armature", "must be an object of joint name: kg m^2");
+    } else {
+      for (auto it = a.begin(); it != a.end(); ++it) {
+        if (it->is_number() && it->get<double>() >= 0.0 && std::isfinite(it->get<double>()))
+          src.armature[it.key()] = it->get<double>();
+        else
+          add(up + "/armature/" + it.key(),
+              "must be a number >= 0 (kg m^2; kg for a prismatic joint)");
+      }
+    }
+  }
   if (!u.contains("file")) add(up + "/file", "is required: the path of the URDF file");
   text(u, "file", up, &src.file);
   text(u, "base_link", up, &src.base_link);

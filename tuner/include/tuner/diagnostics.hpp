@@ -48,6 +48,9 @@ struct ChannelDiagnostics {
                             ///< beyond what the actuator gives
   double total_variation_per_s = 0.0;  ///< N m/s, sum |tau_k - tau_{k-1}| / duration (applied)
   double reversal_fraction = 0.0;      ///< -, tuner::reversal_fraction of the applied torque
+  /// -, max |eta| / the channel's rated speed (plant velocity_limit; 0 without one); > 1: the
+  /// gains drive the joint faster than it is rated for.
+  double peak_velocity_ratio = 0.0;
 };
 
 /// channel_diagnostics of every channel of a recorded trace (>= 2 samples).

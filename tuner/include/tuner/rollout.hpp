@@ -163,6 +163,8 @@ struct Trace {
   std::vector<double> base_error;                  ///< m, |p - p_ref|
   std::vector<double> along_track, lateral;        ///< m, tuner::path_errors (filled at the end)
   std::vector<double> ee_error;                    ///< m, |p_ee - p_task| in the arm frame {0}
+  /// nv: max |eta_c| over the recorded samples (rad/s, m/s; recorded with or without eta).
+  std::vector<double> peak_speed;
   /// RBF least-squares data (when record_rbf and the controller has a network):
   /// rbf_input row c * rbf_dim + i = input i of channel c (normalised), rbf_residual row c =
   /// torque residual of the nominal model, tau_applied - (Mbar_nom eta_dot + h_nom

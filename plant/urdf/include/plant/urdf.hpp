@@ -24,6 +24,7 @@
 // its Eigen and nlohmann-json dependencies only.
 #pragma once
 
+#include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -42,6 +43,9 @@ struct UrdfSource {
   std::string left_wheel_joint;
   std::optional<double> wheel_radius;  ///< m; default: from the wheel link's geometry.
   std::optional<double> half_track;    ///< m; default: half the distance between the wheels.
+  /// Reflected rotor inertia per arm joint name (kg m^2, or kg for a prismatic joint): what a
+  /// URDF has no field for (Link::armature).
+  std::map<std::string, double> armature;
 };
 
 /// The description a URDF gives, on top of the defaults of the fields the URDF cannot give
