@@ -191,10 +191,9 @@ void mass_matrix_from_kinematics(const Lanes<S>& L, S* M) {
       Mbar(va + j, va + k) = e;
       Mbar(va + k, va + j) = e;
     }
-    // The drive's reflected rotor inertia acts on the joint's own coordinate only.
-    if (model.link(k).armature != 0.0)
-      Mbar(va + k, va + k) +=
-          L.get([k](const Model& m, const Data&) { return m.link(k).armature; });
+    // The drive's reflected rotor inertia acts on the joint's own coordinate only. Added in
+    // every lane, as the two lanes' models may differ in it (+ 0.0 changes no bit).
+    Mbar(va + k, va + k) += L.get([k](const Model& m, const Data&) { return m.link(k).armature; });
   }
   if (model.fixed_base()) return;
   const BaseRatesT<S> br = base_rates(L);

@@ -136,19 +136,24 @@ std::vector<ModelIssue> validate(const ModelDescription& d) {
                      "must be > 0 (or omitted for none), got " + fmt(l.velocity_limit)});
     check_friction(out, p + "/friction", l.friction);
   }
-  // Coordinate names (a joint's name, or q<i+1>) must be unique and differ from the base's,
-  // and so must the effort names (tau_<name>: a joint called R would give the wheel's tau_R).
+  // Coordinate names (a joint's name, or q<i+1>) must be unique and, on a mobile base, differ
+  // from the base's; so must the effort names (tau_<name> or tau_<i+1>: a joint called R would
+  // give the right wheel's tau_R, a joint called 2 an unnamed second joint's tau_2).
   auto coordinate = [&d](size_t k) {
     return d.links[k].name.empty() ? "q" + std::to_string(k + 1) : d.links[k].name;
+  };
+  auto effort = [&d](size_t k) {
+    return d.links[k].name.empty() ? std::to_string(k + 1) : d.links[k].name;
   };
   for (size_t i = 0; i < d.links.size(); ++i) {
     const std::string& name = d.links[i].name;
     if (name.empty()) continue;
-    const bool reserved = name == "x" || name == "y" || name == "phi" || name == "theta_R" ||
-                          name == "theta_L" || name == "R" || name == "L";
+    const bool reserved =
+        !d.fixed_base && (name == "x" || name == "y" || name == "phi" || name == "theta_R" ||
+                          name == "theta_L" || name == "R" || name == "L");
     bool repeated = false;
     for (size_t k = 0; k < d.links.size(); ++k)
-      repeated = repeated || (k != i && coordinate(k) == name);
+      repeated = repeated || (k != i && (coordinate(k) == name || effort(k) == name));
     if (reserved || repeated || name.find_first_of(" ,\"\n\t") != std::string::npos)
       out.push_back({"/arm/links/" + std::to_string(i) + "/name",
                      "must be unique, not a base coordinate name and free of spaces, commas "

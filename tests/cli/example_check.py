@@ -47,8 +47,9 @@ def check(run):
                 bad.append(f'{where}: {c["channel"]} saturated {c["saturation_fraction"]:.3f}')
             if not c["reversal_fraction"] <= 0.2:
                 bad.append(f'{where}: {c["channel"]} reversal fraction {c["reversal_fraction"]:.3f}')
-            if not c["peak_velocity_ratio"] <= 1.0:
-                bad.append(f'{where}: {c["channel"]} at {c["peak_velocity_ratio"]:.3g} x its rated speed')
+            speed = c["peak_velocity_ratio"]  # None: not finite
+            if speed is None or not speed <= 1.0:
+                bad.append(f'{where}: {c["channel"]} at {speed} x its rated speed')
     for f in d["flags"]:
         if f["code"] == "not_excited" and f["severity"] == "warning":
             bad.append(f'{who}: {f["message"]}')

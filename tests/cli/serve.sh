@@ -88,6 +88,12 @@ for f in files:
 print(len(files), "bad jobs")
 PY
 test "$(status_of "$(api POST /jobs --data-binary '{"name": 3')")" = 400
+# A URDF path outside the service's working directory is refused before any file is read.
+for path in /etc/passwd ../robot.urdf; do
+  out=$(api POST /jobs --data-binary "{\"plant\": {\"urdf\": {\"file\": \"$path\", \"tip_link\": \"t\"}}}")
+  test "$(status_of "$out")" = 400
+  grep -q '/plant/urdf/file' <<< "$out"
+done
 test "$(status_of "$(api GET /jobs?state=DONE)")" = 400
 test "$(status_of "$(api GET /jobs/0123456789abcdef0123456789abcdef)")" = 404
 ok "invalid jobs give the pointer errors of tuner validate ($(echo "$bad_jobs" | wc -l) bad jobs)"

@@ -430,6 +430,7 @@ ModelDescription perturbed(ModelDescription d, std::uint64_t seed) {
     l.mass *= rng.uniform(0.5, 2.0);
     l.com *= rng.uniform(0.5, 1.5);
     l.torque_limit *= rng.uniform(0.2, 1.0);
+    l.armature = rng.uniform(0.0, 1.0) < 0.5 ? 0.0 : rng.uniform(0.0, 0.1);  // one lane only
   }
   d.base.wheel_radius *= rng.uniform(0.8, 1.2);
   d.base.chassis_mass *= rng.uniform(0.5, 2.0);

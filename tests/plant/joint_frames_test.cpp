@@ -274,7 +274,7 @@ TEST(JointFrames, PassiveEnergyIsConservedWithPrismaticJoints) {
 }
 
 TEST(JointFrames, InvalidFramesAreReportedWithTheirField) {
-  ModelDescription d = random_general_arm(2, 51, true, 0u);
+  ModelDescription d = random_general_arm(2, 51, false, 0u);
   d.links[0].axis = Eigen::Vector3d(1.0, 1.0, 0.0);
   d.links[1].origin.linear() = 2.0 * Eigen::Matrix3d::Identity();
   d.links[1].name = "R";  // its effort would be called tau_R, the right wheel's
@@ -287,6 +287,16 @@ TEST(JointFrames, InvalidFramesAreReportedWithTheirField) {
   EXPECT_TRUE(has("/arm/links/0/axis"));
   EXPECT_TRUE(has("/arm/links/1/origin"));
   EXPECT_TRUE(has("/arm/links/1/name"));
+  // A name that is an unnamed joint's effort number (tau_2) clashes too; on a fixed base the
+  // base's coordinate names are free.
+  ModelDescription e = random_general_arm(2, 52, true, 0u);
+  e.links[0].name = "2";
+  e.links[1].name = "";
+  EXPECT_FALSE(validate(e).empty());
+  e.links[0].name = "x";
+  EXPECT_TRUE(validate(e).empty());
+  e.fixed_base = false;
+  EXPECT_FALSE(validate(e).empty());
 }
 
 }  // namespace

@@ -23,6 +23,7 @@
 #include <mutex>
 #include <random>
 #include <regex>
+#include <sstream>
 #include <thread>
 
 #include "campaign_runner.hpp"
@@ -52,6 +53,23 @@ bool is_loopback_host(const std::string& host) {
 }
 
 namespace {
+
+// A job sent over HTTP may name a URDF file only as a relative path without "..": the service
+// reads robot descriptions below its working directory, not any file its user can read.
+void refuse_urdf_outside_working_directory(const json& job) {
+  const json::json_pointer ptr("/plant/urdf/file");
+  if (!job.is_object() || !job.contains(ptr) || !job[ptr].is_string()) return;
+  const std::string path = job[ptr].get<std::string>();
+  bool bad = path.empty() || path.front() == '/' || path.find('\\') != std::string::npos;
+  std::stringstream parts(path);
+  for (std::string part; std::getline(parts, part, '/');) bad = bad || part == "..";
+  if (bad)
+    throw jobs::JobError("request body",
+                         {{"/plant/urdf/file",
+                           "the service reads URDF files below its working directory only: "
+                           "give a relative path without \"..\", got " +
+                               json(path).dump()}});
+}
 
 std::string random_hex(int bytes) {
   static std::mutex mu;
@@ -407,6 +425,7 @@ void add_routes(httplib::Server& svr, Service& svc) {
         PreparedJob pj;
         try {
           given = jobs::parse_json_text(req.body, "request body");
+          refuse_urdf_outside_working_directory(given);
           pj = prepare_job(given, "request body", server_caps(svc.options()));
         } catch (const jobs::JobError& e) {
           return send_error(res, 400, "invalid job", {{"issues", issues_json(e.issues())}});

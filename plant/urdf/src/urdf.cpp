@@ -182,7 +182,16 @@ ModelDescription description_from_urdf(const UrdfSource& src, const std::string&
   std::filesystem::path path(src.file);
   if (path.is_relative() && !base_dir.empty()) path = std::filesystem::path(base_dir) / path;
   std::string why;
-  const std::optional<std::string> text = std::filesystem::is_regular_file(path)
+  std::error_code ec;
+  const std::filesystem::file_status status = std::filesystem::status(path, ec);
+  if (!std::filesystem::exists(status)) {
+    fail("/file",
+         "cannot read \"" + path.string() + "\" (" +
+             (ec && ec != std::errc::no_such_file_or_directory ? ec.message() : "no such file") +
+             ")");
+    return d;
+  }
+  const std::optional<std::string> text = std::filesystem::is_regular_file(status)
                                               ? common::read_bounded_file(path.string(), &why)
                                               : std::optional<std::string>();
   if (!text) {
