@@ -281,12 +281,14 @@ std::string verdict_section(const json& run) {
       rows.push_back(
           {sc.value("scenario", std::string()) + (sc.value("held_out", false) ? " (held out)" : ""),
            c.value("channel", std::string()), text(c.value("saturation_fraction", json())),
-           text(c.value("peak_ratio", json())), text(c.value("total_variation_per_s", json())),
+           text(c.value("peak_ratio", json())), text(c.value("peak_velocity_ratio", json())),
+           text(c.value("total_variation_per_s", json())),
            text(c.value("reversal_fraction", json()))});
   if (!rows.empty()) {
     b += "<h3>Actuators of the tuned gains</h3>\n";
     b += html_table({"scenario", "channel", "time at limit (-)", "peak command / limit (-)",
-                     "torque variation (N m/s)", "reversal fraction (-)"},
+                     "peak speed / rated speed (-; 0: none rated)", "torque variation (N m/s)",
+                     "reversal fraction (-)"},
                     rows);
   }
   return b + "</section>\n";
