@@ -32,14 +32,8 @@ struct Reader {
       add(p, std::string("must be an object, got ") + j.type_name());
       return false;
     }
-    std::set<std::string> ok(allowed.begin(), allowed.end());
-    for (auto it = j.begin(); it != j.end(); ++it) {
-      if (!ok.count(it.key())) {
-        std::string list;
-        for (const char* a : allowed) list += std::string(list.empty() ? "" : ", ") + a;
-        add(p + "/" + it.key(), "unknown field; allowed fields here: " + list);
-      }
-    }
+    report_unknown_fields(j, p, allowed,
+                          [this](const std::string& q, const std::string& m) { add(q, m); });
     return true;
   }
   void number(const json& j, const char* key, const std::string& p, double* out) {
@@ -119,6 +113,19 @@ struct Reader {
 };
 
 }  // namespace
+
+void report_unknown_fields(const json& j, const std::string& pointer,
+                           std::initializer_list<const char*> allowed,
+                           const std::function<void(const std::string&, const std::string&)>& add) {
+  const std::set<std::string> ok(allowed.begin(), allowed.end());
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    if (!ok.count(it.key())) {
+      std::string list;
+      for (const char* a : allowed) list += std::string(list.empty() ? "" : ", ") + a;
+      add(pointer + "/" + it.key(), "unknown field; allowed fields here: " + list);
+    }
+  }
+}
 
 ModelDescription description_from_json(const json& j, const std::string& pointer,
                                        std::vector<ModelIssue>* issues) {

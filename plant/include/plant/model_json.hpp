@@ -24,6 +24,8 @@
 // When "links" is given it replaces the preset's links entirely.
 #pragma once
 
+#include <functional>
+#include <initializer_list>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -37,6 +39,13 @@ namespace plant {
 /// meaningful when no issue was added. Includes the semantic checks of plant::validate().
 ModelDescription description_from_json(const nlohmann::json& j, const std::string& pointer,
                                        std::vector<ModelIssue>* issues);
+
+/// Reports, through add(pointer, message), each field of the object `j` that is not in
+/// `allowed` ("unknown field; allowed fields here: ..."): the check of every object of a plant
+/// section, the URDF import's included.
+void report_unknown_fields(const nlohmann::json& j, const std::string& pointer,
+                           std::initializer_list<const char*> allowed,
+                           const std::function<void(const std::string&, const std::string&)>& add);
 
 /// The description as JSON (every field explicit): what a job "as resolved" shows.
 nlohmann::json description_to_json(const ModelDescription& d);

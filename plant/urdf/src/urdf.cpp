@@ -112,12 +112,22 @@ void merge_subtree(const urdf::Link& link, const Eigen::Isometry3d& T,
   }
 }
 
-// The joints from the root down to `link`, root first.
-std::vector<const urdf::Joint*> path_from_root(const urdf::Link& link) {
-  std::vector<const urdf::Joint*> path;
+// The pose of `link` in the root link's frame with every joint at zero, and the first joint
+// on the way from the root that is not fixed (nullptr when all are).
+struct RootPath {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  const urdf::Joint* moving = nullptr;
+};
+RootPath root_path(const urdf::Link& link) {
+  std::vector<const urdf::Joint*> joints;  // root first
   for (const urdf::Link* l = &link; l->parent_joint; l = l->getParent().get())
-    path.insert(path.begin(), l->parent_joint.get());
-  return path;
+    joints.insert(joints.begin(), l->parent_joint.get());
+  RootPath r;
+  for (const urdf::Joint* j : joints) {
+    if (!r.moving && j->type != urdf::Joint::FIXED) r.moving = j;
+    r.pose = r.pose * to_isometry(j->parent_to_joint_origin_transform);
+  }
+  return r;
 }
 
 double wheel_radius_from_geometry(const urdf::Link& link) {
@@ -233,11 +243,11 @@ ModelDescription description_from_urdf(const UrdfSource& src, const std::string&
       return d;
     }
   }
-  for (const urdf::Joint* j : path_from_root(*base)) {
-    if (j->type != urdf::Joint::FIXED)
-      fail("/base_link", "joint \"" + j->name + "\" between the root link and base_link is " +
-                             joint_kind(*j) + ": the arm's mount must be fixed to the base");
-  }
+  const RootPath to_base = root_path(*base);
+  if (to_base.moving)
+    fail("/base_link",
+         "joint \"" + to_base.moving->name + "\" between the root link and base_link is " +
+             joint_kind(*to_base.moving) + ": the arm's mount must be fixed to the base");
   int n_moving = 0;
   for (const urdf::Joint* j : chain) {
     if (j->type == urdf::Joint::FLOATING || j->type == urdf::Joint::PLANAR ||
@@ -319,17 +329,18 @@ ModelDescription description_from_urdf(const UrdfSource& src, const std::string&
     d.links[i].inertia = 0.5 * (b.I + b.I.transpose());
   }
 
-  // Pose of base_link in the root frame.
-  Eigen::Isometry3d root_T_base = Eigen::Isometry3d::Identity();
-  for (const urdf::Joint* j : path_from_root(*base))
-    root_T_base = root_T_base * to_isometry(j->parent_to_joint_origin_transform);
+  // Frame {0} is the first joint's frame: its origin, taken from base_link's pose in the
+  // frame of the mount's parent (B, or the world), becomes the mount.
+  auto set_mount = [&d, &to_base](const Eigen::Isometry3d& parent_T_root) {
+    d.mount = parent_T_root * to_base.pose * d.links.front().origin;
+    d.links.front().origin = Eigen::Isometry3d::Identity();
+  };
 
   // --- The base. ---
   const bool mobile = !src.right_wheel_joint.empty() || !src.left_wheel_joint.empty();
   d.fixed_base = !mobile;
   if (!mobile) {
-    d.mount = root_T_base * d.links.front().origin;
-    d.links.front().origin = Eigen::Isometry3d::Identity();
+    set_mount(Eigen::Isometry3d::Identity());
     return d;
   }
   struct Wheel {
@@ -360,19 +371,13 @@ ModelDescription description_from_urdf(const UrdfSource& src, const std::string&
       fail(fields[k], "joint \"" + j->name + "\" is on the arm's chain");
       continue;
     }
-    const urdf::Link& parent = *model->getLink(j->parent_link_name);
-    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    bool rigid = true;
-    for (const urdf::Joint* p : path_from_root(parent)) {
-      rigid = rigid && p->type == urdf::Joint::FIXED;
-      T = T * to_isometry(p->parent_to_joint_origin_transform);
-    }
-    if (!rigid) {
+    const RootPath to_parent = root_path(*model->getLink(j->parent_link_name));
+    if (to_parent.moving) {
       fail(fields[k], "joint \"" + j->name + "\" hangs below a moving joint: a drive wheel's " +
                           "axle must be fixed to the root link");
       continue;
     }
-    T = T * to_isometry(j->parent_to_joint_origin_transform);
+    const Eigen::Isometry3d T = to_parent.pose * to_isometry(j->parent_to_joint_origin_transform);
     const Eigen::Vector3d axis =
         T.linear() * Eigen::Vector3d(j->axis.x, j->axis.y, j->axis.z).normalized();
     if (axis.cross(Eigen::Vector3d::UnitY()).norm() > kGeometryTol) {
@@ -454,8 +459,7 @@ ModelDescription description_from_urdf(const UrdfSource& src, const std::string&
   b.chassis_mass = chassis.m;
   b.com_offset = chassis.c.x();
   b.chassis_yaw_inertia = chassis.I(2, 2);
-  d.mount = root_T_B.inverse() * root_T_base * d.links.front().origin;
-  d.links.front().origin = Eigen::Isometry3d::Identity();
+  set_mount(root_T_B.inverse());
   return d;
 }
 
@@ -472,17 +476,6 @@ nlohmann::json expand_urdf(const nlohmann::json& j, const std::string& pointer,
     return j;
   }
   UrdfSource src;
-  auto known = [&](const json& obj, const std::string& p, std::initializer_list<const char*> ok) {
-    for (auto it = obj.begin(); it != obj.end(); ++it) {
-      bool found = false;
-      for (const char* k : ok) found = found || it.key() == k;
-      if (!found) {
-        std::string list;
-        for (const char* k : ok) list += std::string(list.empty() ? "" : ", ") + k;
-        add(p + "/" + it.key(), "unknown field; allowed fields here: " + list);
-      }
-    }
-  };
   auto text = [&](const json& obj, const char* key, const std::string& p, std::string* out) {
     if (!obj.contains(key)) return;
     if (obj.at(key).is_string() && !obj.at(key).get<std::string>().empty())
@@ -499,7 +492,7 @@ nlohmann::json expand_urdf(const nlohmann::json& j, const std::string& pointer,
     else
       add(p + "/" + key, "must be a number > 0 (m)");
   };
-  known(u, up, {"file", "base_link", "tip_link", "wheels", "armature"});
+  report_unknown_fields(u, up, {"file", "base_link", "tip_link", "wheels", "armature"}, add);
   if (u.contains("armature")) {
     const json& a = u.at("armature");
     if (!a.is_object()) {
@@ -524,7 +517,7 @@ nlohmann::json expand_urdf(const nlohmann::json& j, const std::string& pointer,
     if (!w.is_object()) {
       add(wp, std::string("must be an object, got ") + w.type_name());
     } else {
-      known(w, wp, {"right", "left", "radius", "half_track"});
+      report_unknown_fields(w, wp, {"right", "left", "radius", "half_track"}, add);
       text(w, "right", wp, &src.right_wheel_joint);
       text(w, "left", wp, &src.left_wheel_joint);
       length(w, "radius", wp, &src.wheel_radius);
