@@ -842,17 +842,23 @@ void check_objective(const json& job, Issues* out) {
   }
 }
 
+}  // namespace
+
+bool is_path_below(const std::string& path) {
+  bool bad = (!path.empty() && path.front() == '/') || path.find('\\') != std::string::npos ||
+             path.find('\0') != std::string::npos;
+  std::stringstream ss(path);
+  for (std::string part; std::getline(ss, part, '/');) bad = bad || part == "..";
+  return !bad;
+}
+
+namespace {
+
 void check_outputs(const json& job, Issues* out) {
   const json* outputs = field(job, "outputs");
   const auto dir = string_of(outputs ? field(*outputs, "dir") : nullptr);
   if (!dir || dir->empty()) return;
-  bool bad = dir->front() == '/' || dir->find('\\') != std::string::npos ||
-             dir->find('\0') != std::string::npos;
-  std::stringstream ss(*dir);
-  for (std::string part; std::getline(ss, part, '/');) {
-    if (part == "..") bad = true;
-  }
-  if (bad) {
+  if (!is_path_below(*dir)) {
     out->add("/outputs/dir",
              "must be a relative path without \"..\" (and without '\\'), got " + json_quoted(*dir));
   }

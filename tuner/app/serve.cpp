@@ -60,10 +60,7 @@ void refuse_urdf_outside_working_directory(const json& job) {
   const json::json_pointer ptr("/plant/urdf/file");
   if (!job.is_object() || !job.contains(ptr) || !job[ptr].is_string()) return;
   const std::string path = job[ptr].get<std::string>();
-  bool bad = path.empty() || path.front() == '/' || path.find('\\') != std::string::npos;
-  std::stringstream parts(path);
-  for (std::string part; std::getline(parts, part, '/');) bad = bad || part == "..";
-  if (bad)
+  if (path.empty() || !jobs::is_path_below(path))
     throw jobs::JobError("request body",
                          {{"/plant/urdf/file",
                            "the service reads URDF files below its working directory only: "

@@ -74,6 +74,10 @@ int edit_distance(const std::string& a, const std::string& b);
 
 /// The closest of `candidates` to `word` if its edit distance is <= max(2, |word| / 4);
 /// "" if none is close.
+/// True when `path` is a relative path that stays below its base: not starting with '/', no
+/// ".." component, no '\\' and no NUL (outputs.dir; the service's URDF paths).
+bool is_path_below(const std::string& path);
+
 std::string closest_name(const std::string& word, const std::vector<std::string>& candidates);
 
 }  // namespace jobs
