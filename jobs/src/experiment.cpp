@@ -15,14 +15,15 @@ namespace {
 
 constexpr ExperimentMetricInfo kMetrics[] = {
     {"error_band", "[e]",
-     "steady-state band a of the feedback error: max |e| over the final steady_window (the "
-     "seed's oscillation range [-a, a], Figures 7-8)"},
+     "steady-state band a of the feedback error: max |e| over the final steady_window, given "
+     "only when the error has settled (error_settling_time) a whole window before it (the "
+     "seed's oscillation range [-a, a] in the stable state, Figures 7-8)"},
     {"error_settling_time", "s",
-     "last time |feedback error| exceeds settle_fraction x its peak (Figure 8: time to steady "
-     "state)"},
+     "last time |feedback error| exceeds max(settle_fraction x its peak, twice its final band) "
+     "(Figure 8: time to steady state)"},
     {"position_settling_time", "s",
-     "last time the base position error |p - p_ref| exceeds settle_fraction x its peak (Figure 9: "
-     "adaptive adjustment of the position tracking)"},
+     "last time the base position error |p - p_ref| exceeds max(settle_fraction x its peak, "
+     "twice its final band) (Figure 9: adaptive adjustment of the position tracking)"},
     {"speed_settling_time", "s",
      "2 % settling time of the base forward speed step 0 -> reference speed (Figure 10: speed "
      "matches the desired one)"},

@@ -429,6 +429,7 @@ JobSpec parse(const json& job, const std::string& file) {
   s.duration = num(sim, "duration", s.duration);
   s.integrator = plant::integrator_from_string(str(sim, "integrator", "rk4"));
   s.velocity_filter_hz = num(sim, "velocity_filter_hz", s.velocity_filter_hz);
+  s.pose_filter_hz = num(sim, "pose_filter_hz", s.pose_filter_hz);
   const json& es = sub(sim, "early_stop");
   s.early_stop.max_base_error = num(es, "max_base_error", s.early_stop.max_base_error);
   s.early_stop.max_joint_error = num(es, "max_joint_error", s.early_stop.max_joint_error);
@@ -637,6 +638,7 @@ json resolved_json(const JobSpec& spec) {
                        {"max_joint_error", s.early_stop.max_joint_error},
                        {"max_velocity", s.early_stop.max_velocity},
                        {"max_saturation_time", s.early_stop.max_saturation_time}}}};
+  if (s.pose_filter_hz != 0.0) j["simulation"]["pose_filter_hz"] = s.pose_filter_hz;
   j["rbf_fit"] = {
       {"mode", to_string(spec.rbf_fit.mode)},  {"loss", spec.rbf_fit.loss},
       {"loss_scale", spec.rbf_fit.loss_scale}, {"fit_centres", spec.rbf_fit.fit_centres},

@@ -789,6 +789,12 @@ void check_simulation(const json& job, Issues* out) {
              "must be below the Nyquist rate 1 / (2 control_period) = " + number_text(0.5 / cp) +
                  " Hz, got " + number_text(*f));
   }
+  if (const auto f = number(field(*sim, "pose_filter_hz"));
+      f && out->clean("/simulation/pose_filter_hz") && *f >= 0.5 / cp) {
+    out->add("/simulation/pose_filter_hz",
+             "must be below the Nyquist rate 1 / (2 control_period) = " + number_text(0.5 / cp) +
+                 " Hz, got " + number_text(*f));
+  }
 }
 
 void check_objective(const json& job, Issues* out) {

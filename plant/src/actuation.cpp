@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "plant/kinematics.hpp"
+
 namespace plant {
 namespace {
 
@@ -85,6 +87,50 @@ void quantise_angles(const Model& model, const Sensing& sensing, VecQ& q) {
   }
   const int qa = model.arm_q_offset();
   for (int i = 0; i < model.num_links(); ++i) quantise(q(qa + i), sensing.joints.resolution());
+}
+
+PoseEstimator::PoseEstimator(const Model& model, double gain)
+    : model_(model),
+      gain_(gain),
+      q_(VecQ::Zero(model.nq())),
+      q_dot_(VecQ::Zero(model.nq())),
+      eta_prev_(VecV::Zero(model.nv())),
+      eta_mean_(VecV::Zero(model.nv())) {
+  if (model.fixed_base()) throw std::invalid_argument("PoseEstimator: the model has a fixed base");
+  if (!(gain > 0.0 && gain <= 1.0)) {
+    throw std::invalid_argument("PoseEstimator: gain must be in (0, 1], got " +
+                                std::to_string(gain));
+  }
+}
+
+double PoseEstimator::gain_for(double bandwidth_hz, double period) {
+  return -std::expm1(-2.0 * M_PI * bandwidth_hz * period);
+}
+
+void PoseEstimator::start(const Eigen::Vector3d& pose, const VecV& eta) {
+  q_.head<3>() = pose;
+  eta_prev_ = eta;
+  started_ = true;
+}
+
+void PoseEstimator::update(VecQ& q, const VecV& eta, double period) {
+  if (started_) {
+    // Odometry from the last estimate over the period (the mean of the velocities at its two
+    // ends), then the pull towards the measurement.
+    const Eigen::Vector3d last = q_.head<3>();
+    q_ = q;
+    q_.head<3>() = last;
+    eta_mean_ = 0.5 * (eta_prev_ + eta);
+    coordinate_rates(model_, q_, eta_mean_, q_dot_);
+    Eigen::Vector3d p = last + period * q_dot_.head<3>();
+    p += gain_ * (q.head<3>() - p);
+    q_.head<3>() = p;
+  } else {
+    q_ = q;
+    started_ = true;
+  }
+  eta_prev_ = eta;
+  q.head<3>() = q_.head<3>();
 }
 
 ActuatorChain::ActuatorChain(const Model& model, const Actuation& a, double control_period,

@@ -37,7 +37,7 @@ TEST(Experiment, PaperFilesParseAndEveryVariantJobIsAValidJob) {
     const jobs::ExperimentSpec spec =
         jobs::parse_experiment(read_json(kSource / "jobs/paper" / (std::string(name) + ".json")));
     EXPECT_EQ(spec.name, name);
-    EXPECT_GE(spec.seeds.size(), 3u) << name;
+    EXPECT_GE(spec.seeds.size(), 5u) << name;  // the rank tests need several seeds a side
     for (size_t i = 0; i < spec.variants.size(); ++i) {
       const json job = spec.variant_job(i);
       EXPECT_TRUE(jobs::validate(job).empty()) << name << " variant " << i;

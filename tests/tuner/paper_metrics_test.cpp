@@ -85,5 +85,68 @@ TEST(FinalWindowMean, LinearSignalWithAnInterpolatedWindowStart) {
   EXPECT_THROW(final_window_mean(t, t, std::nan("")), std::invalid_argument);
 }
 
+std::vector<double> decay(const std::vector<double>& t, double tau) {
+  std::vector<double> e;
+  for (double v : t) e.push_back(std::exp(-v / tau));
+  return e;
+}
+
+TEST(SettledBand, FastDecayIsTheFractionCriterionAndSettled) {
+  constexpr double kTau = 0.1, kH = 1e-3;
+  const auto t = grid(0.0, 10.0, 10000);
+  const SettledBand b = settled_band(t, decay(t, kTau), 0.02, 1.0);
+  EXPECT_NEAR(b.settling_time, kTau * std::log(50.0), kH * kH / (8 * kTau) + kRoundOff);
+  EXPECT_TRUE(b.settled);
+  EXPECT_NEAR(b.band / std::exp(-9.0 / kTau), 1.0, 1e-12);
+}
+
+TEST(SettledBand, AConstantOscillationIsSettledFromTheStartWithItsAmplitude) {
+  const auto t = grid(0.0, 4.0, 4000);  // samples at every peak of the 5 Hz sine
+  std::vector<double> e;
+  for (double v : t) e.push_back(1e-3 * std::sin(2 * M_PI * 5.0 * v));
+  const SettledBand b = settled_band(t, e, 0.02, 1.0);
+  EXPECT_EQ(b.settling_time, 0.0);
+  EXPECT_TRUE(b.settled);
+  EXPECT_NEAR(b.band, 1e-3, 1e-15);
+}
+
+TEST(SettledBand, ADecayIntoABandSettlesAtTwiceTheBand) {
+  // e = exp(-t / 0.2) + 0.05 sin(10 pi t): a = 0.05, the threshold 2 a = 0.1 (above 2 % of the
+  // peak); the last exit lies where the decay is between 0.05 and 0.15, i.e. t in
+  // [0.2 ln(1 / 0.15), 0.2 ln(1 / 0.05)].
+  const auto t = grid(0.0, 6.0, 6000);
+  std::vector<double> e;
+  for (double v : t) e.push_back(std::exp(-v / 0.2) + 0.05 * std::sin(2 * M_PI * 5.0 * v));
+  const SettledBand b = settled_band(t, e, 0.02, 1.0);
+  EXPECT_NEAR(b.band, 0.05, 2e-11);  // plus the decay at t = 5, e^-25 = 1.4e-11
+  EXPECT_GE(b.settling_time, 0.2 * std::log(1.0 / 0.15));
+  EXPECT_LE(b.settling_time, 0.2 * std::log(1.0 / 0.05));
+  EXPECT_TRUE(b.settled);
+}
+
+TEST(SettledBand, ADecayStillFastAtTheEndIsNotSettled) {
+  // e = exp(-t / 0.5) on [0, 3], window 1: a = e^-4, 2 a = 0.037 > 2 % of the peak, so the
+  // error settles at t_N - window - tau ln 2 = 2 - 0.5 ln 2, later than t_N - 2 window = 1.
+  constexpr double kTau = 0.5, kH = 1e-3;
+  const auto t = grid(0.0, 3.0, 3000);
+  const SettledBand b = settled_band(t, decay(t, kTau), 0.02, 1.0);
+  EXPECT_NEAR(b.band, std::exp(-2.0 / kTau), 1e-15);
+  EXPECT_NEAR(b.settling_time, 2.0 - kTau * std::log(2.0), kH * kH / (8 * kTau) + kRoundOff);
+  EXPECT_FALSE(b.settled);
+}
+
+TEST(SettledBand, ShortRunsNonFiniteValuesAndBadArguments) {
+  const auto t = grid(0.0, 1.5, 1500);
+  std::vector<double> e(t.size(), 0.0);
+  EXPECT_FALSE(settled_band(t, e, 0.02, 1.0).settled);  // two windows do not fit
+  EXPECT_TRUE(settled_band(t, e, 0.02, 0.5).settled);
+  e[7] = std::nan("");
+  const SettledBand b = settled_band(t, e, 0.02, 0.5);
+  EXPECT_TRUE(std::isnan(b.settling_time));
+  EXPECT_FALSE(b.settled);
+  EXPECT_THROW(settled_band(t, e, 0.0, 0.5), std::invalid_argument);
+  EXPECT_THROW(settled_band(t, e, 0.02, 0.0), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace tuner

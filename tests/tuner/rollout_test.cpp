@@ -190,6 +190,31 @@ TEST(RolloutTest, NoisyScenarioIsDeterministicInItsSeed) {
   EXPECT_TRUE(rc.completed()) << rc.message;
 }
 
+TEST(RolloutTest, SharedPoseEstimatorFiltersPositionNoiseAndFollowsExactOdometry) {
+  // 5 mm of white position noise into the base loop: the 0.1 Hz estimator (b = 6.3e-4) leaves
+  // sqrt(b / (2 - b)) = 1.8 % of it, and only below 0.1 Hz, so the lateral error it causes
+  // falls several times. With exact measurements the estimator follows the odometry: the
+  // tracking is unchanged.
+  const auto c = make_controller("pid", nominal(), {});
+  tuner::SimulationSettings plain, filtered;
+  filtered.pose_filter_hz = 0.1;
+  tuner::Scenario noisy;
+  noisy.noise.position = 5e-3;
+  noisy.noise_seed = 11;
+  const auto lateral = [&](const tuner::Scenario& sc, const tuner::SimulationSettings& s) {
+    const auto r = tuner::rollout(nominal(), *c, c->default_params(), sc,
+                                  tuner::default_reference(), s, nullptr);
+    EXPECT_TRUE(r.completed()) << r.message;
+    return std::make_pair(r.metrics.lateral_rmse, r.metrics.along_track_rmse);
+  };
+  const auto raw = lateral(noisy, plain), est = lateral(noisy, filtered);
+  EXPECT_LT(est.first, 0.5 * raw.first) << raw.first << " -> " << est.first;
+  const auto exact = lateral(tuner::Scenario{}, plain);
+  const auto exact_est = lateral(tuner::Scenario{}, filtered);
+  EXPECT_NEAR(exact_est.second, exact.second, 1e-3 * exact.second);
+  EXPECT_LE(exact_est.first, 1e-12);  // a straight run stays straight
+}
+
 TEST(RolloutTest, DivergingControllerStopsEarlyWithReason) {
   // Absurd computed-torque gains: the 1 kHz zero-order hold makes the loop unstable.
   const auto c = make_controller("ct_pd", nominal());

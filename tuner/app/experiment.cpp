@@ -65,11 +65,16 @@ std::map<std::string, double> rollout_metrics(const jobs::ExperimentSpec& spec,
       vx[k] = tr.base_speed[k] * std::cos(tr.q(2, kk));
       vx_ref[k] = tr.base_speed_ref[k] * std::cos(tr.base_ref(2, kk));
     }
-  m["error_band"] = tuner::steady_state_band(t, err, spec.steady_window).band;
-  m["error_settling_time"] = tuner::error_settling_time(t, err, spec.settle_fraction);
+  // The band is the stable state's only when the error has settled a whole window before it.
+  const tuner::SettledBand band =
+      tuner::settled_band(t, err, spec.settle_fraction, spec.steady_window);
+  m["error_settling_time"] = band.settling_time;
+  if (band.settled) m["error_band"] = band.band;
   if (mobile) {
-    m["position_settling_time"] = tuner::error_settling_time(
-        t, std::span<const double>(tr.base_error.data(), un), spec.settle_fraction);
+    m["position_settling_time"] =
+        tuner::settled_band(t, std::span<const double>(tr.base_error.data(), un),
+                            spec.settle_fraction, spec.steady_window)
+            .settling_time;
     m["final_x_speed"] = tuner::final_window_mean(t, vx, spec.steady_window);
     m["mean_x_speed"] = tuner::mean_rate(t, x);
   }

@@ -57,6 +57,7 @@ tuner::TuningProblem problem_from_job(const jobs::JobSpec& job, const std::strin
   p.simulation.duration = sim.duration;
   p.simulation.integrator = sim.integrator;
   p.simulation.velocity_filter_hz = sim.velocity_filter_hz;
+  p.simulation.pose_filter_hz = sim.pose_filter_hz;
   p.simulation.max_base_error = sim.early_stop.max_base_error;
   p.simulation.max_joint_error = sim.early_stop.max_joint_error;
   p.simulation.max_velocity = sim.early_stop.max_velocity;

@@ -466,35 +466,78 @@ const MetricInfo* find_metric(std::string_view name) {
 // ---------------------------------------------------------------------------------------------
 // Figures of the seed paper's experiments (tuner/paper_metrics.hpp).
 
-double error_settling_time(std::span<const double> t, std::span<const double> e, double fraction) {
-  constexpr std::string_view fn = "error_settling_time";
-  check_signal(fn, t, "e", e);
-  if (!(fraction > 0.0 && fraction < 1.0)) {
-    std::ostringstream os;
-    os << "fraction: must be in (0, 1), got " << fraction;
-    fail(fn, os.str());
-  }
-  double peak = 0.0;
-  for (double v : e) {
-    if (!std::isfinite(v)) return kNaN;
-    peak = std::max(peak, std::abs(v));
-  }
-  if (peak == 0.0) return 0.0;
-  const double band = fraction * peak;
+namespace {
+
+// Time from t.front() of the last exit of |e| from [0, threshold], interpolated between the two
+// samples around it; 0 if |e| never exceeds it after the first sample; NaN if the last sample is
+// outside.
+double last_exit(std::span<const double> t, std::span<const double> e, double threshold) {
   const size_t n = e.size();
-  if (std::abs(e[n - 1]) > band) return kNaN;
-  // Last sample outside the band; the exit lies between it and the next one.
+  if (std::abs(e[n - 1]) > threshold) return kNaN;
   size_t last_out = n;
   for (size_t k = n; k-- > 0;)
-    if (std::abs(e[k]) > band) {
+    if (std::abs(e[k]) > threshold) {
       last_out = k;
       break;
     }
   if (last_out == n) return 0.0;
   const double a0 = std::abs(e[last_out]), a1 = std::abs(e[last_out + 1]);
-  const double s = (a0 - band) / (a0 - a1);  // a0 > band >= a1, so s in (0, 1]
+  const double s = (a0 - threshold) / (a0 - a1);  // a0 > threshold >= a1, so s in (0, 1]
   const double t_exit = t[last_out] + s * (t[last_out + 1] - t[last_out]);
   return t_exit - t.front();
+}
+
+void check_fraction(std::string_view fn, double fraction) {
+  if (!(fraction > 0.0 && fraction < 1.0)) {
+    std::ostringstream os;
+    os << "fraction: must be in (0, 1), got " << fraction;
+    fail(fn, os.str());
+  }
+}
+
+// max |e|, or NaN if a value is not finite.
+double peak_of(std::span<const double> e) {
+  double peak = 0.0;
+  for (double v : e) {
+    if (!std::isfinite(v)) return kNaN;
+    peak = std::max(peak, std::abs(v));
+  }
+  return peak;
+}
+
+}  // namespace
+
+double error_settling_time(std::span<const double> t, std::span<const double> e, double fraction) {
+  constexpr std::string_view fn = "error_settling_time";
+  check_signal(fn, t, "e", e);
+  check_fraction(fn, fraction);
+  const double peak = peak_of(e);
+  if (!std::isfinite(peak)) return kNaN;
+  if (peak == 0.0) return 0.0;
+  return last_exit(t, e, fraction * peak);
+}
+
+SettledBand settled_band(std::span<const double> t, std::span<const double> e, double fraction,
+                         double window) {
+  constexpr std::string_view fn = "settled_band";
+  check_signal(fn, t, "e", e);
+  check_fraction(fn, fraction);
+  if (!(std::isfinite(window) && window > 0.0)) {
+    std::ostringstream os;
+    os << "window: must be finite and > 0, got " << window;
+    fail(fn, os.str());
+  }
+  SettledBand out;
+  const double peak = peak_of(e);
+  if (!std::isfinite(peak)) {
+    out.band = out.settling_time = kNaN;
+    return out;
+  }
+  out.band = steady_state_band(t, e, window).band;
+  const double threshold = std::max(fraction * peak, 2.0 * out.band);
+  out.settling_time = threshold > 0.0 ? last_exit(t, e, threshold) : 0.0;
+  out.settled = out.settling_time <= t.back() - t.front() - 2.0 * window;
+  return out;
 }
 
 double mean_rate(std::span<const double> t, std::span<const double> x) {

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -164,6 +165,9 @@ bool SimulationSettings::IsValid(std::string* why) const {
   if (!(velocity_filter_hz >= 0) || !std::isfinite(velocity_filter_hz)) {
     return fail(why, "velocity_filter_hz", velocity_filter_hz, "must be finite and >= 0");
   }
+  if (!(pose_filter_hz >= 0) || !std::isfinite(pose_filter_hz)) {
+    return fail(why, "pose_filter_hz", pose_filter_hz, "must be finite and >= 0");
+  }
   return true;
 }
 
@@ -317,6 +321,8 @@ struct RolloutRun::Impl {
   plant::VecV tau, tau_sat, eta_prev, fric;
   const double filter_gain;  // b of SimulationSettings::velocity_filter_hz (1: no filter)
   plant::VecV eta_filtered;
+  // SimulationSettings::pose_filter_hz on a mobile base, else empty.
+  std::optional<plant::PoseEstimator> pose_estimator;
   plant::ActuatorChain act;
   const plant::VecV* drive;  // what the plant steps receive: tau (ideal) or act.delivered()
   // Measurement delay: ring buffers of the quantised measurements (depth = max delay + 1).
@@ -417,6 +423,9 @@ RolloutRun::Impl::Impl(const plant::Model& model_, const controllers::Controller
       rng(scenario.noise_seed),
       jitter_rng(scenario.noise_seed ^ 0x6a09e667f3bcc909ull),
       forces{plant::EnvironmentForces{&model, &data, &scenario.env}, &scenario.input_disturbance} {
+  if (mobile && settings.pose_filter_hz > 0.0) {
+    pose_estimator.emplace(nominal, plant::PoseEstimator::gain_for(settings.pose_filter_hz, T));
+  }
   // Only the rows the metrics need unless the caller keeps the trace.
   if (!record_all) tr.record_rbf = false;
   allocate(tr, nq, nv, K + 1, state->rbf_input_dim, !record_all);
@@ -450,6 +459,14 @@ void RolloutRun::Impl::sample() {
       eta_filtered += filter_gain * (in.eta - eta_filtered);
     }
     in.eta = eta_filtered;
+  }
+  if (pose_estimator) {  // the shared pose estimator, converged on the start pose before t = 0
+    if (k == 0) {
+      pose_estimator->start(x.q.head<3>(), in.eta);
+      in.q.head<3>() = x.q.head<3>();
+    } else {
+      pose_estimator->update(in.q, in.eta, T);
+    }
   }
   if (!sensors_ideal && scenario.sensing.predict_delay) predict_measurement_delay();
   // References.

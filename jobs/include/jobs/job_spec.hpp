@@ -152,6 +152,7 @@ struct SimulationSpec {
   double duration = 2.0;         ///< s
   plant::Integrator integrator = plant::Integrator::kRk4;
   double velocity_filter_hz = 0.0;  ///< Hz, shared velocity filter (0 = off)
+  double pose_filter_hz = 0.0;      ///< Hz, shared base-pose estimator (0 = off)
   EarlyStop early_stop{};
   /// Plant steps per control update (control_period / dt, rounded).
   int substeps() const;

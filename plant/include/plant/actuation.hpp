@@ -17,7 +17,9 @@
 // (q <- res round(q / res)), then the measurement of step k - d reaches the controller at step k
 // (the first measurement before that), then Gaussian noise (SensorNoise), then the shared
 // velocity filter (tuner::SimulationSettings::velocity_filter_hz), then (predict_delay) the
-// shared estimator's forward prediction of the delayed angles by their age.
+// shared estimator's forward prediction of the delayed angles by their age. The base pose can
+// also pass through a shared pose estimator (PoseEstimator, tuner::SimulationSettings::
+// pose_filter_hz) after the velocity filter.
 //
 // Thread safety: the specs are values; an ActuatorChain belongs to one rollout.
 #pragma once
@@ -80,6 +82,40 @@ struct Sensing {
 
 /// q <- resolution * round(q / resolution) for the wheel and arm angles (base pose untouched).
 void quantise_angles(const Model& model, const Sensing& sensing, VecQ& q);
+
+/// The base-pose estimator every controller reads through (tuner::SimulationSettings::
+/// pose_filter_hz): a complementary filter of odometry and the measured pose. At control step k
+/// (period T), with the measured pose p_meas,k = (x, y, heading) and velocities eta_k:
+///   p_pred,k = p_hat,k-1 + T pdot(p_hat,k-1, (eta_k-1 + eta_k) / 2)   (odometry, the model's
+///                                                                      base kinematics)
+///   p_hat,k  = p_pred,k + b (p_meas,k - p_pred,k),
+/// b = 1 - exp(-2 pi f T) for a bandwidth f, started at the first measurement or at start().
+/// A constant pose offset decays as (1 - b)^k; white position noise of standard deviation sigma
+/// leaves sqrt(b / (2 - b)) sigma in the estimate; exact odometry on a straight run at constant
+/// speed is followed exactly. Allocates only in its constructor; belongs to one rollout. Mobile
+/// bases only.
+class PoseEstimator {
+ public:
+  /// Throws std::invalid_argument for a fixed base or a gain outside (0, 1].
+  PoseEstimator(const Model& model, double gain);
+  /// b = 1 - exp(-2 pi bandwidth_hz period) (-), for bandwidth_hz >= 0 Hz and period > 0 s.
+  static double gain_for(double bandwidth_hz, double period);
+  /// Starts the estimate at a known pose (x m, y m, heading rad) with the velocities eta (nv) of
+  /// that instant, e.g. the pose at which the robot stood before the run; the next update()
+  /// predicts from it.
+  void start(const Eigen::Vector3d& pose, const VecV& eta);
+  /// Step k = 0, 1, ... in order: replaces q(0..2) of the measurement q (nq) by the estimate;
+  /// eta (nv) are the measured velocities of this step. The first call without start() takes
+  /// the measured pose as the estimate.
+  void update(VecQ& q, const VecV& eta, double period);
+
+ private:
+  const Model& model_;
+  double gain_;
+  bool started_ = false;
+  VecQ q_, q_dot_;
+  VecV eta_prev_, eta_mean_;
+};
 
 /// The actuator chain of every channel of one rollout (file comment). Allocates only in its
 /// constructor.

@@ -24,6 +24,28 @@ namespace tuner {
 double error_settling_time(std::span<const double> t, std::span<const double> e,
                            double fraction = 0.02);
 
+/// The stable state of an error that settles into a band rather than to zero (a limit cycle,
+/// quantisation, sensor noise): the seed's "oscillation range [-a, a] in the stable state".
+struct SettledBand {
+  double band = 0.0;           ///< a = max |e| over the final window, [e]
+  double settling_time = 0.0;  ///< s from t.front(); NaN when a signal value is not finite
+  /// The error has stayed within its settling threshold for at least one whole window before
+  /// the final window: settling_time <= t_N - t_0 - 2 window. Otherwise the final window may
+  /// still hold the transient's tail, and `band` is not a stable state's.
+  bool settled = false;
+};
+
+/// With a the band over the final `window` (steady_state_band) and p = max_k |e_k|: the error
+/// has settled at the last time |e| exceeds max(fraction * p, 2 a) (the exit interpolated as in
+/// error_settling_time; 0 if never after the first sample). For e = exp(-t / tau) on a run long
+/// enough that 2 a < fraction * p this is error_settling_time, tau ln(1 / fraction); for a
+/// constant-amplitude oscillation it is 0; for e = exp(-t / tau) with 2 a >= fraction * p it is
+/// t_N - window - tau ln 2, so such a decay counts as settled when tau ln 2 >= window: a decay
+/// slower than that within the final windows is not told from a band, and is taken at its
+/// level. `fraction` in (0, 1), `window` > 0 and finite, s.
+SettledBand settled_band(std::span<const double> t, std::span<const double> e, double fraction,
+                         double window);
+
 /// Mean rate of a coordinate over the trace, (x_N - x_0) / (t_N - t_0): the exact time average
 /// of dx/dt for a continuous x (e.g. the mean X-axis speed from the X position, m/s).
 double mean_rate(std::span<const double> t, std::span<const double> x);

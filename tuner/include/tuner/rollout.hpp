@@ -6,7 +6,8 @@
 //     measure: q, eta of the true state through the scenario's sensors (encoder quantisation,
 //       measurement delay: plant/actuation.hpp) + Gaussian sensor noise (common::Rng seeded
 //       with the scenario's noise_seed: deterministic, and the same sequence for every
-//       candidate), the velocities low-pass filtered when settings.velocity_filter_hz > 0;
+//       candidate), the velocities low-pass filtered when settings.velocity_filter_hz > 0,
+//       the base pose through the shared pose estimator when settings.pose_filter_hz > 0;
 //     references: base sample and arm joint reference at t_k;
 //     tau_k = controller.compute(...)  (held constant over [t_k, t_k+1): zero-order hold);
 //     record sample k; check the early-stop bounds (state, NaN, saturation time);
@@ -89,6 +90,15 @@ struct SimulationSettings {
   /// noise): eta_f,k = eta_f,k-1 + b (eta_meas,k - eta_f,k-1), b = 1 - exp(-2 pi f T), eta_f,0 =
   /// eta_meas,0, T the control period. 0: off (the controller sees the noisy measurement).
   double velocity_filter_hz = 0.0;
+  /// Hz, bandwidth of the base-pose estimator that every controller receives (a localisation
+  /// filter shared by all controllers, after the sensor noise and the velocity filter;
+  /// plant::PoseEstimator): the estimate is carried forward by the odometry of the measured
+  /// velocities and pulled towards the measured pose (x, y, heading) with the gain
+  /// b = 1 - exp(-2 pi f T). It starts at the true initial pose (as if the robot had stood there
+  /// long enough for it to converge). Position noise reaches the controller attenuated to
+  /// sqrt(b / (2 - b)) of its standard deviation. 0: off (the controller sees the measured
+  /// pose). Ignored on a fixed base.
+  double pose_filter_hz = 0.0;
   /// s, control-period jitter (tuner verify; 0 in tuning): each sample after the first is taken
   /// late by a delay drawn uniformly from [0, period_jitter] (seeded from the scenario's noise
   /// seed, the same draws for every candidate), so the plant runs T + late_k - late_k-1 between
