@@ -27,8 +27,10 @@ constexpr ExperimentMetricInfo kMetrics[] = {
     {"speed_settling_time", "s",
      "2 % settling time of the base forward speed step 0 -> reference speed (Figure 10: speed "
      "matches the desired one)"},
-    {"final_x_speed", "m/s", "time mean of the world X-axis speed over the final steady_window"},
-    {"mean_x_speed", "m/s", "mean world X-axis speed over the rollout, (x_end - x_0) / duration"},
+    {"final_x_speed", "m/s", "time mean of the world X-axis speed over the final steady_window",
+     false},
+    {"mean_x_speed", "m/s", "mean world X-axis speed over the rollout, (x_end - x_0) / duration",
+     false},
     {"rise_time", "s", "10-90 % rise time of the base forward speed step (Figure 11)"},
     {"overshoot_percent", "%", "overshoot of the base forward speed step (Figure 11)"},
     {"lateral_rmse", "m", "RMS of the lateral (cross-track) error e_x (Table 2)"},

@@ -638,6 +638,7 @@ json resolved_json(const JobSpec& spec) {
                        {"max_joint_error", s.early_stop.max_joint_error},
                        {"max_velocity", s.early_stop.max_velocity},
                        {"max_saturation_time", s.early_stop.max_saturation_time}}}};
+  // Written only when set: the resolved job (and its hash) of a job without it is unchanged.
   if (s.pose_filter_hz != 0.0) j["simulation"]["pose_filter_hz"] = s.pose_filter_hz;
   j["rbf_fit"] = {
       {"mode", to_string(spec.rbf_fit.mode)},  {"loss", spec.rbf_fit.loss},

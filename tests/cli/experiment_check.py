@@ -179,12 +179,22 @@ for g in groups:
     got = [(t["lower"], t["higher"]) for t in o["tests"]]
     assert got == sorted(claimed), (g, got, sorted(claimed))
     for t in o["tests"]:
-        a = [v for v in cells[(t["lower"],) + g]["ours"]["values"] if v is not None]
-        b = [v for v in cells[(t["higher"],) + g]["ours"]["values"] if v is not None]
-        want_p = mann_whitney_p(a, b) if a and b else None
+        # A seed without a value ranks last (+inf) on the errors, times and overshoot (worse
+        # than any value); on the speeds it is left out.
+        censored = g[1] not in ("final_x_speed", "mean_x_speed")
+        def side(name):
+            vals = cells[(name,) + g]["ours"]["values"]
+            if censored:
+                return [math.inf if v is None else v for v in vals], sum(v is None for v in vals)
+            return [v for v in vals if v is not None], 0
+        (a, la), (b, lb) = side(t["lower"]), side(t["higher"])
+        assert t["ranked_last"] == [la, lb], (t, la, lb)
+        want_p = mann_whitney_p(a, b) if len(a) > la and len(b) > lb else None
         assert (t["p"] is None) == (want_p is None), t
         if want_p is not None:
             assert abs(t["p"] - want_p) <= 1e-12 * max(1.0, want_p), (t, want_p)
+            u = sum((x > y) + 0.5 * (x == y) for x in a for y in b)
+            t["_a_lower"] = u < len(a) * len(b) / 2
         all_tests.append((o, t, verdict))
 
 # Holm over every tested claim of the experiment, then each verdict.
@@ -204,7 +214,7 @@ for o, t, verdict in all_tests:
         if holm[k] >= 0.05:
             want = "not decided at p < 0.05"
         else:
-            want = "reproduced" if t["median_lower"] < t["median_higher"] else "reversed"
+            want = "reproduced" if t["_a_lower"] else "reversed"
         k += 1
     assert t["verdict"] == want, (t, want)
     key = (o["scenario"], o["metric"])

@@ -190,7 +190,7 @@ TEST(PoseEstimator, AttenuatesWhitePositionNoiseToTheClosedForm) {
     VecQ q = VecQ::Zero(m.nq());
     q(0) = sigma * rng.normal();
     est.update(q, eta, 1e-3);
-    if (k >= 2000) {  // after the start (100 time constants)
+    if (k >= 2000) {  // after the start (60 time constants)
       sum += q(0);
       sum2 += q(0) * q(0);
       ++n;

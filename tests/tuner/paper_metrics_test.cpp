@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <vector>
@@ -125,14 +126,44 @@ TEST(SettledBand, ADecayIntoABandSettlesAtTwiceTheBand) {
 }
 
 TEST(SettledBand, ADecayStillFastAtTheEndIsNotSettled) {
-  // e = exp(-t / 0.5) on [0, 3], window 1: a = e^-4, 2 a = 0.037 > 2 % of the peak, so the
-  // error settles at t_N - window - tau ln 2 = 2 - 0.5 ln 2, later than t_N - 2 window = 1.
-  constexpr double kTau = 0.5, kH = 1e-3;
+  // e = exp(-t / 0.5) on [0, 3], window 1: the final window's level m = tau (e^-4 - e^-6) / 1
+  // and largest deviation a_d = max(e^-4 - m, m - e^-6); the threshold 2 a_d is above 2 % of
+  // the peak deviation 1 - m, so the error settles where exp(-t / tau) = m + 2 a_d, after
+  // t_N - 2 window = 1: not settled.
+  constexpr double kTau = 0.5;
   const auto t = grid(0.0, 3.0, 3000);
   const SettledBand b = settled_band(t, decay(t, kTau), 0.02, 1.0);
+  const double m = kTau * (std::exp(-2.0 / kTau) - std::exp(-3.0 / kTau));
+  const double a_d = std::max(std::exp(-2.0 / kTau) - m, m - std::exp(-3.0 / kTau));
+  ASSERT_GT(2 * a_d, 0.02 * (1 - m));
   EXPECT_NEAR(b.band, std::exp(-2.0 / kTau), 1e-15);
-  EXPECT_NEAR(b.settling_time, 2.0 - kTau * std::log(2.0), kH * kH / (8 * kTau) + kRoundOff);
+  // The trapezoidal window mean errs by O(h^2): 5e-6 s on the crossing time.
+  EXPECT_NEAR(b.settling_time, -kTau * std::log(m + 2 * a_d), 5e-6);
+  EXPECT_GT(b.settling_time, 1.0);
   EXPECT_FALSE(b.settled);
+}
+
+TEST(SettledBand, AGrowingErrorIsNotSettled) {
+  // e = t on [0, 8], window 1: level 7.5, deviations up to 7.5 and 0.5 in the final window, so
+  // the threshold is 1 and |t - 7.5| last exceeds it at t = 6.5 (exact on a linear signal),
+  // after t_N - 2 window = 6.
+  const auto t = grid(0.0, 8.0, 8000);
+  const SettledBand b = settled_band(t, t, 0.02, 1.0);
+  EXPECT_NEAR(b.settling_time, 6.5, 1e-9);
+  EXPECT_FALSE(b.settled);
+  EXPECT_NEAR(b.band, 8.0, 1e-15);
+}
+
+TEST(SettledBand, ARampToAConstantOffsetSettlesWhenItArrives) {
+  // e = 1e-3 min(t, 1): the level is the offset, the deviation falls linearly to 0 at t = 1 and
+  // leaves 2 % of its peak at t = 0.98; the band is the offset itself.
+  const auto t = grid(0.0, 8.0, 8000);
+  std::vector<double> e;
+  for (double v : t) e.push_back(1e-3 * std::min(v, 1.0));
+  const SettledBand b = settled_band(t, e, 0.02, 1.0);
+  EXPECT_NEAR(b.settling_time, 0.98, 1e-9);
+  EXPECT_TRUE(b.settled);
+  EXPECT_NEAR(b.band, 1e-3, 1e-18);
 }
 
 TEST(SettledBand, ShortRunsNonFiniteValuesAndBadArguments) {

@@ -192,8 +192,8 @@ TEST(RolloutTest, NoisyScenarioIsDeterministicInItsSeed) {
 
 TEST(RolloutTest, SharedPoseEstimatorFiltersPositionNoiseAndFollowsExactOdometry) {
   // 5 mm of white position noise into the base loop: the 0.1 Hz estimator (b = 6.3e-4) leaves
-  // sqrt(b / (2 - b)) = 1.8 % of it, and only below 0.1 Hz, so the lateral error it causes
-  // falls several times. With exact measurements the estimator follows the odometry: the
+  // sqrt(b / (2 - b)) = 1.8 % of it, low-pass filtered, so the lateral error it causes falls
+  // several times (3x here). With exact measurements the estimator follows the odometry: the
   // tracking is unchanged.
   const auto c = make_controller("pid", nominal(), {});
   tuner::SimulationSettings plain, filtered;
@@ -213,6 +213,14 @@ TEST(RolloutTest, SharedPoseEstimatorFiltersPositionNoiseAndFollowsExactOdometry
   const auto exact_est = lateral(tuner::Scenario{}, filtered);
   EXPECT_NEAR(exact_est.second, exact.second, 1e-3 * exact.second);
   EXPECT_LE(exact_est.first, 1e-12);  // a straight run stays straight
+  // The same behind the typical sensors (delay, encoders, delay prediction) and a 30 Hz
+  // velocity filter: the odometry reads the rates before the filter, whose 4.8 ms lag would
+  // otherwise put the estimate millimetres behind the base.
+  tuner::Scenario typical;
+  typical.sensing = plant::Sensing::typical();
+  plain.velocity_filter_hz = filtered.velocity_filter_hz = 30.0;
+  const auto behind = lateral(typical, plain), behind_est = lateral(typical, filtered);
+  EXPECT_NEAR(behind_est.second, behind.second, 1e-3 * behind.second);
 }
 
 TEST(RolloutTest, DivergingControllerStopsEarlyWithReason) {

@@ -68,13 +68,15 @@ std::map<std::string, double> rollout_metrics(const jobs::ExperimentSpec& spec,
   // The band is the stable state's only when the error has settled a whole window before it.
   const tuner::SettledBand band =
       tuner::settled_band(t, err, spec.settle_fraction, spec.steady_window);
-  m["error_settling_time"] = band.settling_time;
-  if (band.settled) m["error_band"] = band.band;
+  if (band.settled) {
+    m["error_settling_time"] = band.settling_time;
+    m["error_band"] = band.band;
+  }
   if (mobile) {
-    m["position_settling_time"] =
+    const tuner::SettledBand position =
         tuner::settled_band(t, std::span<const double>(tr.base_error.data(), un),
-                            spec.settle_fraction, spec.steady_window)
-            .settling_time;
+                            spec.settle_fraction, spec.steady_window);
+    if (position.settled) m["position_settling_time"] = position.settling_time;
     m["final_x_speed"] = tuner::final_window_mean(t, vx, spec.steady_window);
     m["mean_x_speed"] = tuner::mean_rate(t, x);
   }

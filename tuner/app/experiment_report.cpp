@@ -113,16 +113,32 @@ constexpr double kAlpha = 0.05;
 // later over every claimed pair of the experiment.
 json pair_test(const ExperimentRun& run, const std::string& scenario, const std::string& metric,
                const std::string& a, const std::string& b) {
-  auto finite = [&](const std::string& name) {
+  // A seed without a value ranks last (+infinity) where that means worse than any value
+  // (ExperimentMetricInfo::missing_ranks_last); otherwise it is left out.
+  const jobs::ExperimentMetricInfo* info = jobs::find_experiment_metric(metric);
+  const bool censored = info != nullptr && info->missing_ranks_last;
+  int missing[2] = {0, 0};
+  auto values = [&](const std::string& name, int side) {
     std::vector<double> out;
     if (const auto* v = find_variant(run, name))
-      for (double x : cell_values(*v, scenario, metric))
-        if (std::isfinite(x)) out.push_back(x);
+      for (double x : cell_values(*v, scenario, metric)) {
+        if (std::isfinite(x)) {
+          out.push_back(x);
+        } else if (censored) {
+          out.push_back(std::numeric_limits<double>::infinity());
+          ++missing[side];
+        }
+      }
     return out;
   };
-  const std::vector<double> va = finite(a), vb = finite(b);
-  json t = {{"claim", a + " < " + b}, {"lower", a}, {"higher", b}, {"n", {va.size(), vb.size()}}};
-  if (va.empty() || vb.empty()) {
+  const std::vector<double> va = values(a, 0), vb = values(b, 1);
+  json t = {{"claim", a + " < " + b},
+            {"lower", a},
+            {"higher", b},
+            {"n", {va.size(), vb.size()}},
+            {"ranked_last", {missing[0], missing[1]}}};
+  // No test without a value on each side (all ranked last is no value either).
+  if (static_cast<int>(va.size()) == missing[0] || static_cast<int>(vb.size()) == missing[1]) {
     t["p"] = nullptr;
     return t;
   }
@@ -130,9 +146,22 @@ json pair_test(const ExperimentRun& run, const std::string& scenario, const std:
   t["u"] = mw.u;
   t["p"] = mw.p_value;
   t["exact"] = mw.exact;
-  t["median_lower"] = results::median(va);
-  t["median_higher"] = results::median(vb);
+  // The direction of the test: U counts the pairs in which a's value is the higher, so
+  // U < n_a n_b / 2 means a tends lower.
+  t["a_tends_lower"] = mw.u < 0.5 * static_cast<double>(va.size() * vb.size());
+  t["median_lower"] = num(results::median(va));
+  t["median_higher"] = num(results::median(vb));
   return t;
+}
+
+// "n_a vs n_b", and how many of them rank last for want of a value.
+std::string seeds_text(const json& t) {
+  std::string s =
+      std::to_string(t["n"][0].get<int>()) + " vs " + std::to_string(t["n"][1].get<int>());
+  const int la = t["ranked_last"][0].get<int>(), lb = t["ranked_last"][1].get<int>();
+  if (la + lb > 0)
+    s += " (" + std::to_string(la) + " and " + std::to_string(lb) + " without a value, last)";
+  return s;
 }
 
 // Holm over every tested pair of the experiment, then each pair's verdict and each ordering's
@@ -158,7 +187,7 @@ void decide_pairs(json* orderings) {
       } else if (t["p_holm"].get<double>() >= kAlpha) {
         v = "not decided at p < 0.05";
         ++undecided;
-      } else if (t["median_lower"].get<double>() < t["median_higher"].get<double>()) {
+      } else if (t["a_tends_lower"].get<bool>()) {
         v = "reproduced";
         ++reproduced;
       } else {
@@ -572,18 +601,21 @@ json write_experiment_report(const ExperimentRun& run, const std::string& folder
   for (const auto& o : r["orderings"]) {
     for (const auto& t : o["tests"]) {
       const std::string v = t["verdict"];
-      test_rows.push_back(
-          {o["scenario"], o["metric"], t["claim"],
-           t.contains("median_lower")
-               ? h(val(t["median_lower"])) + " vs " + h(val(t["median_higher"]))
-               : "-",
-           std::to_string(t["n"][0].get<int>()) + " vs " + std::to_string(t["n"][1].get<int>()),
-           t["p"].is_number() ? results::human(t["p"].get<double>(), 3) : "-",
-           t.contains("p_holm") ? results::human(val(t["p_holm"]), 3) : "-", v});
+      test_rows.push_back({o["scenario"], o["metric"], t["claim"],
+                           t.contains("median_lower")
+                               ? h(val(t["median_lower"])) + " vs " + h(val(t["median_higher"]))
+                               : "-",
+                           seeds_text(t),
+                           t["p"].is_number() ? results::human(t["p"].get<double>(), 3) : "-",
+                           t.contains("p_holm") ? results::human(val(t["p_holm"]), 3) : "-", v});
     }
   }
   std::ostringstream claims_text;
   const int tests = reproduced + reversed + undecided;
+  int ranked_last = 0;  // seeds without a value, ranked as the worst, in all tests
+  for (const auto& o : r["orderings"])
+    for (const auto& t : o["tests"])
+      ranked_last += t["ranked_last"][0].get<int>() + t["ranked_last"][1].get<int>();
   int tested = 0;  // claims with a p-value: the Holm family
   for (const auto& o : r["orderings"])
     for (const auto& t : o["tests"]) tested += t["p"].is_number() ? 1 : 0;
@@ -592,7 +624,11 @@ json write_experiment_report(const ExperimentRun& run, const std::string& folder
               << "one scenario and metric), our numbers support " << reproduced << ", contradict "
               << reversed << " and cannot decide " << undecided
               << " (two-sided Mann-Whitney U on the per-seed values, Holm-corrected over the "
-              << tested << " claims with values, p < 0.05).";
+              << tested << " claims with values, p < 0.05). A seed without a value of an error, "
+              << "time or overshoot (its rollout stopped early, or the error never settled) "
+              << "ranks last, as worse than any value"
+              << (ranked_last > 0 ? " (" + std::to_string(ranked_last) + " in these tests)" : "")
+              << ".";
   if (tested > 0 && n_seeds > 0) {
     // The smallest p the test gives two fully separated samples of this size without ties.
     std::vector<double> low, high;

@@ -11,6 +11,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "plant/trig.hpp"
 
@@ -528,14 +529,19 @@ SettledBand settled_band(std::span<const double> t, std::span<const double> e, d
     fail(fn, os.str());
   }
   SettledBand out;
-  const double peak = peak_of(e);
-  if (!std::isfinite(peak)) {
+  if (!std::isfinite(peak_of(e))) {
     out.band = out.settling_time = kNaN;
     return out;
   }
   out.band = steady_state_band(t, e, window).band;
-  const double threshold = std::max(fraction * peak, 2.0 * out.band);
-  out.settling_time = threshold > 0.0 ? last_exit(t, e, threshold) : 0.0;
+  // Settling is judged on the deviation from the final window's mean level, so that an error
+  // that grows, drifts or ramps to a constant offset is not taken as settled from the start.
+  const double level = final_window_mean(t, e, window);
+  std::vector<double> d(e.size());
+  for (size_t k = 0; k < e.size(); ++k) d[k] = e[k] - level;
+  const double peak = peak_of(d);
+  const double threshold = std::max(fraction * peak, 2.0 * steady_state_band(t, d, window).band);
+  out.settling_time = threshold > 0.0 ? last_exit(t, d, threshold) : 0.0;
   out.settled = out.settling_time <= t.back() - t.front() - 2.0 * window;
   return out;
 }

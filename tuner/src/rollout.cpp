@@ -323,6 +323,7 @@ struct RolloutRun::Impl {
   plant::VecV eta_filtered;
   // SimulationSettings::pose_filter_hz on a mobile base, else empty.
   std::optional<plant::PoseEstimator> pose_estimator;
+  plant::VecV eta_measured;  // the velocities before the velocity filter (pose estimator only)
   plant::ActuatorChain act;
   const plant::VecV* drive;  // what the plant steps receive: tau (ideal) or act.delivered()
   // Measurement delay: ring buffers of the quantised measurements (depth = max delay + 1).
@@ -412,6 +413,7 @@ RolloutRun::Impl::Impl(const plant::Model& model_, const controllers::Controller
                       ? -std::expm1(-2.0 * M_PI * settings.velocity_filter_hz * T)
                       : 1.0),
       eta_filtered(plant::VecV::Zero(nv)),
+      eta_measured(plant::VecV::Zero(nv)),
       act(model, scenario.actuation, T, dt),
       drive(act.ideal() ? &tau : &act.delivered()),
       sensors_ideal(scenario.sensing.ideal()),
@@ -452,7 +454,8 @@ void RolloutRun::Impl::sample() {
   in.eta = x.eta;
   if (!sensors_ideal) measure_through_sensors();
   if (scenario.noise.any()) plant::add_sensor_noise(model, scenario.noise, rng, in.q, in.eta);
-  if (filter_gain < 1.0) {  // the shared velocity estimator (SimulationSettings)
+  if (pose_estimator) eta_measured = in.eta;  // its odometry reads the unfiltered rates
+  if (filter_gain < 1.0) {                    // the shared velocity estimator (SimulationSettings)
     if (k == 0) {
       eta_filtered = in.eta;
     } else {
@@ -462,10 +465,10 @@ void RolloutRun::Impl::sample() {
   }
   if (pose_estimator) {  // the shared pose estimator, converged on the start pose before t = 0
     if (k == 0) {
-      pose_estimator->start(x.q.head<3>(), in.eta);
+      pose_estimator->start(x.q.head<3>(), eta_measured);
       in.q.head<3>() = x.q.head<3>();
     } else {
-      pose_estimator->update(in.q, in.eta, T);
+      pose_estimator->update(in.q, eta_measured, T);
     }
   }
   if (!sensors_ideal && scenario.sensing.predict_delay) predict_measurement_delay();

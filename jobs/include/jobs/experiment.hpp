@@ -30,6 +30,10 @@ struct ExperimentMetricInfo {
   std::string_view name;         ///< e.g. "error_band"
   std::string_view unit;         ///< e.g. "m"
   std::string_view description;  ///< definition (docs/paper.md "Metrics")
+  /// A seed without a value (the rollout stopped early, the error never settled, the step was
+  /// never completed) is worse than any value: true for the errors, times and overshoot (lower
+  /// is better), false for the speeds.
+  bool missing_ranks_last = true;
 };
 /// Every metric a cell, claim or bar plot may name, in a fixed order.
 std::span<const ExperimentMetricInfo> experiment_metrics();

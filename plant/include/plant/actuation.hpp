@@ -19,7 +19,7 @@
 // velocity filter (tuner::SimulationSettings::velocity_filter_hz), then (predict_delay) the
 // shared estimator's forward prediction of the delayed angles by their age. The base pose can
 // also pass through a shared pose estimator (PoseEstimator, tuner::SimulationSettings::
-// pose_filter_hz) after the velocity filter.
+// pose_filter_hz), whose odometry reads the rates before the velocity filter.
 //
 // Thread safety: the specs are values; an ActuatorChain belongs to one rollout.
 #pragma once

@@ -31,18 +31,21 @@ struct SettledBand {
   double settling_time = 0.0;  ///< s from t.front(); NaN when a signal value is not finite
   /// The error has stayed within its settling threshold for at least one whole window before
   /// the final window: settling_time <= t_N - t_0 - 2 window. Otherwise the final window may
-  /// still hold the transient's tail, and `band` is not a stable state's.
+  /// still hold the transient's tail, or the error is still growing, and `band` is not a
+  /// stable state's.
   bool settled = false;
 };
 
-/// With a the band over the final `window` (steady_state_band) and p = max_k |e_k|: the error
-/// has settled at the last time |e| exceeds max(fraction * p, 2 a) (the exit interpolated as in
-/// error_settling_time; 0 if never after the first sample). For e = exp(-t / tau) on a run long
-/// enough that 2 a < fraction * p this is error_settling_time, tau ln(1 / fraction); for a
-/// constant-amplitude oscillation it is 0; for e = exp(-t / tau) with 2 a >= fraction * p it is
-/// t_N - window - tau ln 2, so such a decay counts as settled when tau ln 2 >= window: a decay
-/// slower than that within the final windows is not told from a band, and is taken at its
-/// level. `fraction` in (0, 1), `window` > 0 and finite, s.
+/// With m the mean of e over the final `window` (final_window_mean), d = e - m its deviation
+/// from that level, p = max_k |d_k| and a_d = max |d| over the final window: the error has
+/// settled at the last time |d| exceeds max(fraction * p, 2 a_d) (the exit interpolated as in
+/// error_settling_time; 0 if never after the first sample). `band` is a = max |e| over the final
+/// window (steady_state_band), the level included. For e = exp(-t / tau) on a run long enough
+/// that m and a_d are negligible this is error_settling_time, tau ln(1 / fraction); for a
+/// constant-amplitude oscillation about 0 it is 0; an error that grows, or ramps to a constant
+/// offset late in the run, is not settled. A decay slow against the window (the two final
+/// windows differ little) is not told from a band and counts as settled at its level.
+/// `fraction` in (0, 1), `window` > 0 and finite, s.
 SettledBand settled_band(std::span<const double> t, std::span<const double> e, double fraction,
                          double window);
 

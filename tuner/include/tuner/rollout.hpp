@@ -91,13 +91,13 @@ struct SimulationSettings {
   /// eta_meas,0, T the control period. 0: off (the controller sees the noisy measurement).
   double velocity_filter_hz = 0.0;
   /// Hz, bandwidth of the base-pose estimator that every controller receives (a localisation
-  /// filter shared by all controllers, after the sensor noise and the velocity filter;
-  /// plant::PoseEstimator): the estimate is carried forward by the odometry of the measured
-  /// velocities and pulled towards the measured pose (x, y, heading) with the gain
-  /// b = 1 - exp(-2 pi f T). It starts at the true initial pose (as if the robot had stood there
-  /// long enough for it to converge). Position noise reaches the controller attenuated to
-  /// sqrt(b / (2 - b)) of its standard deviation. 0: off (the controller sees the measured
-  /// pose). Ignored on a fixed base.
+  /// filter shared by all controllers, after the sensor noise; plant::PoseEstimator): the
+  /// estimate is carried forward by the odometry of the measured velocities (before the
+  /// velocity filter, whose lag it would otherwise integrate) and pulled towards the measured pose
+  /// (x, y, heading) with the gain b = 1 - exp(-2 pi f T). It starts at the true initial pose (as
+  /// if the robot had stood there long enough for it to converge). Position noise reaches the
+  /// controller attenuated to sqrt(b / (2 - b)) of its standard deviation. 0: off (the controller
+  /// sees the measured pose). Ignored on a fixed base.
   double pose_filter_hz = 0.0;
   /// s, control-period jitter (tuner verify; 0 in tuning): each sample after the first is taken
   /// late by a delay drawn uniformly from [0, period_jitter] (seeded from the scenario's noise
