@@ -357,5 +357,31 @@ TEST(Evaluator, RbfFitPoolsTheSamplesOfEveryTuningScenario) {
   EXPECT_GT(compared, 0);
 }
 
+TEST(Evaluator, TheFinalRbfFitIsKeptOnlyWhenItDoesNotRaiseTheCost) {
+  // The decision against the two costs computed here by score(): the returned params are the
+  // cheaper of the given and the fitted ones (the fitted on a tie), and each cost is the one
+  // its params score under the same draws.
+  TuningProblem p = short_problem();
+  p.controller_settings.rbf.enabled = true;
+  p.rbf_fit = RbfFitMode::kFinal;
+  Evaluator ev(p, 1);
+  const controllers::Params start = ev.params_for(ev.initial_point());
+  const Evaluator::RbfFitDecision d = ev.fit_rbf_if_not_worse(start, 3, kFinalScoreBatch, nullptr);
+  const controllers::Params fitted = ev.fit_rbf(start, nullptr);
+  double without = 0.0, with = 0.0, chosen = 0.0;
+  (void)ev.score(start, p.scenarios, 3, kFinalScoreBatch, &without);
+  (void)ev.score(fitted, p.scenarios, 3, kFinalScoreBatch, &with);
+  (void)ev.score(d.params, p.scenarios, 3, kFinalScoreBatch, &chosen);
+  EXPECT_EQ(d.cost_without, without);
+  EXPECT_EQ(d.cost_with, with);
+  EXPECT_EQ(d.kept, with <= without);
+  EXPECT_EQ(chosen, std::min(with, without));
+  // A run with rbf_fit final reports the decision and scores the params it chose.
+  const RunResult r = run_tuning(ev, small_pso(), 1, 0, 8);
+  ASSERT_TRUE(r.rbf_fit_decision.has_value());
+  EXPECT_EQ(r.tuning_cost, r.rbf_fit_decision->kept ? r.rbf_fit_decision->cost_with
+                                                    : r.rbf_fit_decision->cost_without);
+}
+
 }  // namespace
 }  // namespace tuner

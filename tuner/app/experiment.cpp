@@ -248,9 +248,15 @@ int run_experiment(const ExperimentOptions& opt) {
         so.evaluations = r.summary.evaluations;
         so.untuned_cost = r.diagnostics ? r.diagnostics->default_tuning_cost : kNaN;
         if (r.diagnostics) so.diagnostics = r.diagnostics->to_json();
+        if (r.rbf_fit_decision) so.rbf_fit = tuner::rbf_fit_decision_json(*r.rbf_fit_decision);
       } else {
         params = ev.params_for(ev.initial_point());
-        if (pb.rbf_fit != tuner::RbfFitMode::kNone) params = ev.fit_rbf(params, nullptr);
+        if (pb.rbf_fit != tuner::RbfFitMode::kNone) {
+          const tuner::Evaluator::RbfFitDecision d =
+              ev.fit_rbf_if_not_worse(params, seed, tuner::kFinalScoreBatch, nullptr);
+          params = d.params;
+          so.rbf_fit = tuner::rbf_fit_decision_json(d);
+        }
         (void)ev.score(params, pb.scenarios, seed, tuner::kFinalScoreBatch, &so.untuned_cost);
       }
       so.gains = json::object();

@@ -44,6 +44,8 @@ struct ExperimentSeedOutcome {
   /// tuning_cost; for an untuned variant, the cost of the values it runs with.
   double untuned_cost = 0.0;
   nlohmann::json diagnostics;  ///< deployability diagnostics of the tuned gains (null: untuned)
+  /// rbf_fit: {"kept", "cost_without_fit", "cost_with_fit"} of the final fit (null: no fit)
+  nlohmann::json rbf_fit;
   std::int64_t evaluations = 0;
   double wall_time_s = 0.0;
   nlohmann::json gains;  ///< tuned (or used) parameter values by name

@@ -489,6 +489,7 @@ json experiment_results_json(const ExperimentRun& run) {
                        {"tuning_cost", num(s.tuning_cost)},
                        {"untuned_cost", num(s.untuned_cost)},
                        {"diagnostics", s.diagnostics},
+                       {"rbf_fit", s.rbf_fit},
                        {"evaluations", s.evaluations},
                        {"wall_time_s", s.wall_time_s},
                        {"gains", s.gains},

@@ -302,10 +302,15 @@ RunResult run_tuning(Evaluator& ev, const OptimizerSpec& spec, std::uint64_t see
   res.best_params = ev.params_for(res.best_x);
   if (!res.interrupted) {
     const TuningProblem& pb = ev.problem();
-    if (pb.rbf_fit == RbfFitMode::kFinal || pb.rbf_fit == RbfFitMode::kEveryEvaluation)
-      res.best_params = ev.fit_rbf(res.best_params, &res.rbf_fit);
     // Final scores use the draws of a batch index no optimizer batch uses.
     const std::uint64_t final_batch = kFinalScoreBatch;
+    if (pb.rbf_fit == RbfFitMode::kEveryEvaluation) {
+      res.best_params = ev.fit_rbf(res.best_params, &res.rbf_fit);  // as every evaluation did
+    } else if (pb.rbf_fit == RbfFitMode::kFinal) {
+      res.rbf_fit_decision =
+          ev.fit_rbf_if_not_worse(res.best_params, run_index, final_batch, &res.rbf_fit);
+      res.best_params = res.rbf_fit_decision->params;
+    }
     std::vector<std::vector<ChannelDiagnostics>> channels, held;
     res.tuning = ev.score(res.best_params, pb.scenarios, run_index, final_batch, &res.tuning_cost,
                           &channels);
@@ -319,6 +324,13 @@ RunResult run_tuning(Evaluator& ev, const OptimizerSpec& spec, std::uint64_t see
   }
   res.stats = run_stats;
   return res;
+}
+
+json rbf_fit_decision_json(const Evaluator::RbfFitDecision& d) {
+  auto num = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
+  return json{{"kept", d.kept},
+              {"cost_without_fit", num(d.cost_without)},
+              {"cost_with_fit", num(d.cost_with)}};
 }
 
 json RunResult::to_json() const {
@@ -361,6 +373,8 @@ json RunResult::to_json() const {
               {"tuning", scores(tuning)},
               {"validation", scores(validation)},
               {"rbf_fit", fits},
+              {"rbf_fit_decision",
+               rbf_fit_decision ? rbf_fit_decision_json(*rbf_fit_decision) : json(nullptr)},
               {"diagnostics", diagnostics ? diagnostics->to_json() : json(nullptr)},
               {"work", stats_json(stats)}};
 }

@@ -507,6 +507,18 @@ std::vector<std::vector<ScenarioScore>> Evaluator::score_with(
   return out;
 }
 
+Evaluator::RbfFitDecision Evaluator::fit_rbf_if_not_worse(const controllers::Params& params,
+                                                          std::uint64_t run, std::uint64_t batch,
+                                                          std::vector<RbfFitSummary>* summaries) {
+  RbfFitDecision d;
+  const controllers::Params fitted = fit_rbf(params, summaries);
+  (void)score(params, problem_->scenarios, run, batch, &d.cost_without);
+  (void)score(fitted, problem_->scenarios, run, batch, &d.cost_with);
+  d.kept = std::isfinite(d.cost_with) && !(d.cost_with > d.cost_without);
+  d.params = d.kept ? fitted : params;
+  return d;
+}
+
 controllers::Params Evaluator::fit_rbf(const controllers::Params& params,
                                        std::vector<RbfFitSummary>* summaries) {
   const TuningProblem& pb = *problem_;

@@ -80,12 +80,18 @@ struct RunResult {
   double validation_cost = 0.0;  ///< on the held-out scenarios (NaN when there are none)
   std::vector<ScenarioScore> tuning, validation;
   std::vector<RbfFitSummary> rbf_fit;  ///< per channel, when the RBF fit ran
+  /// rbf_fit final: whether the fitted weights were kept (Evaluator::fit_rbf_if_not_worse) and
+  /// the tuning costs without and with them; empty otherwise.
+  std::optional<Evaluator::RbfFitDecision> rbf_fit_decision;
   /// Deployability diagnostics of the final gains (tuner/diagnostics.hpp); empty when
   /// interrupted.
   std::optional<Diagnostics> diagnostics;
   EvaluationStats stats;
   nlohmann::json to_json() const;
 };
+
+/// {"kept", "cost_without_fit", "cost_with_fit"} (non-finite costs as null).
+nlohmann::json rbf_fit_decision_json(const Evaluator::RbfFitDecision& d);
 
 /// Batch key of the final re-scoring of a run's best gains (RunResult::tuning and ::validation):
 /// the scenario draws of those metrics are scenario_with_draws(s, job_seed, run_index,

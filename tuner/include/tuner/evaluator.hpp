@@ -210,6 +210,20 @@ class Evaluator {
   controllers::Params fit_rbf(const controllers::Params& params,
                               std::vector<RbfFitSummary>* summaries);
 
+  /// The outcome of fit_rbf_if_not_worse().
+  struct RbfFitDecision {
+    controllers::Params params;  ///< the fitted params if kept, else the given ones
+    bool kept = false;
+    double cost_without = 0.0;  ///< aggregate tuning cost of the given params
+    double cost_with = 0.0;     ///< aggregate tuning cost with the fitted weights
+  };
+  /// fit_rbf(), kept only when it does not raise the cost: the given and the fitted params are
+  /// scored on the tuning scenarios with the draws (run, batch), and the fitted ones are kept
+  /// when their cost is finite and not higher. The fit minimises the nominal model's torque
+  /// residual, not the objective: fitted weights can make a tuned controller saturate.
+  RbfFitDecision fit_rbf_if_not_worse(const controllers::Params& params, std::uint64_t run,
+                                      std::uint64_t batch, std::vector<RbfFitSummary>* summaries);
+
   const EvaluationStats& stats() const { return stats_; }
   /// The work of the last evaluate() call alone. Sums of a run built from these batch by batch
   /// are the same whether or not the run was interrupted and resumed (stats() accumulates over
