@@ -19,11 +19,12 @@ constexpr ExperimentMetricInfo kMetrics[] = {
      "only when the error has settled (error_settling_time) a whole window before it (the "
      "seed's oscillation range [-a, a] in the stable state, Figures 7-8)"},
     {"error_settling_time", "s",
-     "last time |feedback error| exceeds max(settle_fraction x its peak, twice its final band) "
-     "(Figure 8: time to steady state)"},
+     "last time the feedback error's deviation from its final level exceeds max(settle_fraction "
+     "x its peak, twice its final band), given only when that is a whole window before the "
+     "final one (Figure 8: time to steady state)"},
     {"position_settling_time", "s",
-     "last time the base position error |p - p_ref| exceeds max(settle_fraction x its peak, "
-     "twice its final band) (Figure 9: adaptive adjustment of the position tracking)"},
+     "the same on the base position error |p - p_ref| (Figure 9: adaptive adjustment of the "
+     "position tracking)"},
     {"speed_settling_time", "s",
      "2 % settling time of the base forward speed step 0 -> reference speed (Figure 10: speed "
      "matches the desired one)"},

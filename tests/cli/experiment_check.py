@@ -189,12 +189,14 @@ for g in groups:
             return [v for v in vals if v is not None], 0
         (a, la), (b, lb) = side(t["lower"]), side(t["higher"])
         assert t["ranked_last"] == [la, lb], (t, la, lb)
-        want_p = mann_whitney_p(a, b) if len(a) > la and len(b) > lb else None
+        want_p = mann_whitney_p(a, b) if a and b and (len(a) > la or len(b) > lb) else None
         assert (t["p"] is None) == (want_p is None), t
         if want_p is not None:
             assert abs(t["p"] - want_p) <= 1e-12 * max(1.0, want_p), (t, want_p)
             u = sum((x > y) + 0.5 * (x == y) for x in a for y in b)
+            assert t["u"] == u, (t, u)
             t["_a_lower"] = u < len(a) * len(b) / 2
+            assert t["a_tends_lower"] == t["_a_lower"], t
         all_tests.append((o, t, verdict))
 
 # Holm over every tested claim of the experiment, then each verdict.

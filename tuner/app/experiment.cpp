@@ -251,11 +251,13 @@ int run_experiment(const ExperimentOptions& opt) {
         if (r.rbf_fit_decision) so.rbf_fit = tuner::rbf_fit_decision_json(*r.rbf_fit_decision);
       } else {
         params = ev.params_for(ev.initial_point());
-        if (pb.rbf_fit != tuner::RbfFitMode::kNone) {
+        if (pb.rbf_fit == tuner::RbfFitMode::kFinal) {  // as run_tuning does for tuned gains
           const tuner::Evaluator::RbfFitDecision d =
               ev.fit_rbf_if_not_worse(params, seed, tuner::kFinalScoreBatch, nullptr);
           params = d.params;
           so.rbf_fit = tuner::rbf_fit_decision_json(d);
+        } else if (pb.rbf_fit == tuner::RbfFitMode::kEveryEvaluation) {
+          params = ev.fit_rbf(params, nullptr);
         }
         (void)ev.score(params, pb.scenarios, seed, tuner::kFinalScoreBatch, &so.untuned_cost);
       }

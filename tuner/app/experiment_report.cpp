@@ -137,8 +137,9 @@ json pair_test(const ExperimentRun& run, const std::string& scenario, const std:
             {"higher", b},
             {"n", {va.size(), vb.size()}},
             {"ranked_last", {missing[0], missing[1]}}};
-  // No test without a value on each side (all ranked last is no value either).
-  if (static_cast<int>(va.size()) == missing[0] || static_cast<int>(vb.size()) == missing[1]) {
+  // No test without values, or when no seed of either side has one (all ranked last).
+  if (va.empty() || vb.empty() ||
+      (static_cast<int>(va.size()) == missing[0] && static_cast<int>(vb.size()) == missing[1])) {
     t["p"] = nullptr;
     return t;
   }
@@ -152,6 +153,11 @@ json pair_test(const ExperimentRun& run, const std::string& scenario, const std:
   t["median_lower"] = num(results::median(va));
   t["median_higher"] = num(results::median(vb));
   return t;
+}
+
+// A tested median: a number, or "none" when half the seeds or more have no value (+inf).
+std::string median_text(const json& m) {
+  return m.is_number() ? h(m.get<double>()) : "none";
 }
 
 // "n_a vs n_b", and how many of them rank last for want of a value.
@@ -602,13 +608,13 @@ json write_experiment_report(const ExperimentRun& run, const std::string& folder
   for (const auto& o : r["orderings"]) {
     for (const auto& t : o["tests"]) {
       const std::string v = t["verdict"];
-      test_rows.push_back({o["scenario"], o["metric"], t["claim"],
-                           t.contains("median_lower")
-                               ? h(val(t["median_lower"])) + " vs " + h(val(t["median_higher"]))
-                               : "-",
-                           seeds_text(t),
-                           t["p"].is_number() ? results::human(t["p"].get<double>(), 3) : "-",
-                           t.contains("p_holm") ? results::human(val(t["p_holm"]), 3) : "-", v});
+      test_rows.push_back(
+          {o["scenario"], o["metric"], t["claim"],
+           t.contains("median_lower")
+               ? median_text(t["median_lower"]) + " vs " + median_text(t["median_higher"])
+               : "-",
+           seeds_text(t), t["p"].is_number() ? results::human(t["p"].get<double>(), 3) : "-",
+           t.contains("p_holm") ? results::human(val(t["p_holm"]), 3) : "-", v});
     }
   }
   std::ostringstream claims_text;
@@ -625,11 +631,12 @@ json write_experiment_report(const ExperimentRun& run, const std::string& folder
               << "one scenario and metric), our numbers support " << reproduced << ", contradict "
               << reversed << " and cannot decide " << undecided
               << " (two-sided Mann-Whitney U on the per-seed values, Holm-corrected over the "
-              << tested << " claims with values, p < 0.05). A seed without a value of an error, "
-              << "time or overshoot (its rollout stopped early, or the error never settled) "
-              << "ranks last, as worse than any value"
-              << (ranked_last > 0 ? " (" + std::to_string(ranked_last) + " in these tests)" : "")
-              << ".";
+              << tested << " claims with values, p < 0.05).";
+  if (ranked_last > 0)
+    claims_text << " A seed without a value of an error, time or overshoot (its rollout stopped "
+                   "early, its error never settled, its speed step never rose or settled) "
+                   "ranks last, as worse than any value: "
+                << ranked_last << " in these tests.";
   if (tested > 0 && n_seeds > 0) {
     // The smallest p the test gives two fully separated samples of this size without ties.
     std::vector<double> low, high;
