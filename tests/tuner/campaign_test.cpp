@@ -376,6 +376,7 @@ TEST(Evaluator, TheFinalRbfFitIsKeptOnlyWhenItDoesNotRaiseTheCost) {
   EXPECT_EQ(d.cost_with, with);
   EXPECT_EQ(d.kept, with <= without);
   EXPECT_EQ(chosen, std::min(with, without));
+  EXPECT_EQ(d.cost(), chosen);
   // A run with rbf_fit final reports the decision and scores the params it chose.
   const RunResult r = run_tuning(ev, small_pso(), 1, 0, 8);
   ASSERT_TRUE(r.rbf_fit_decision.has_value());

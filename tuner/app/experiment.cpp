@@ -256,10 +256,12 @@ int run_experiment(const ExperimentOptions& opt) {
               ev.fit_rbf_if_not_worse(params, seed, tuner::kFinalScoreBatch, nullptr);
           params = d.params;
           so.rbf_fit = tuner::rbf_fit_decision_json(d);
-        } else if (pb.rbf_fit == tuner::RbfFitMode::kEveryEvaluation) {
-          params = ev.fit_rbf(params, nullptr);
+          so.untuned_cost = d.cost();  // scored with these draws by the decision
+        } else {
+          if (pb.rbf_fit == tuner::RbfFitMode::kEveryEvaluation)
+            params = ev.fit_rbf(params, nullptr);
+          (void)ev.score(params, pb.scenarios, seed, tuner::kFinalScoreBatch, &so.untuned_cost);
         }
-        (void)ev.score(params, pb.scenarios, seed, tuner::kFinalScoreBatch, &so.untuned_cost);
       }
       so.gains = json::object();
       const auto& infos = ev.controller().parameters();

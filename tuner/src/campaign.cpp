@@ -73,6 +73,11 @@ EvaluationStats stats_from_json(const json& j) {
   return s;
 }
 
+// A number, or null when it is not finite.
+json num(double v) {
+  return std::isfinite(v) ? json(v) : json(nullptr);
+}
+
 }  // namespace
 
 std::string OptimizerSpec::display_name() const {
@@ -327,14 +332,12 @@ RunResult run_tuning(Evaluator& ev, const OptimizerSpec& spec, std::uint64_t see
 }
 
 json rbf_fit_decision_json(const Evaluator::RbfFitDecision& d) {
-  auto num = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
   return json{{"kept", d.kept},
               {"cost_without_fit", num(d.cost_without)},
               {"cost_with_fit", num(d.cost_with)}};
 }
 
 json RunResult::to_json() const {
-  auto num = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
   auto scores = [&](const std::vector<ScenarioScore>& ss) {
     json a = json::array();
     for (const auto& s : ss) {

@@ -496,6 +496,14 @@ void check_fraction(std::string_view fn, double fraction) {
   }
 }
 
+void check_window(std::string_view fn, double window) {
+  if (!(std::isfinite(window) && window > 0.0)) {
+    std::ostringstream os;
+    os << "window: must be finite and > 0, got " << window;
+    fail(fn, os.str());
+  }
+}
+
 // max |e|, or NaN if a value is not finite.
 double peak_of(std::span<const double> e) {
   double peak = 0.0;
@@ -523,11 +531,7 @@ SettledBand settled_band(std::span<const double> t, std::span<const double> e, d
   constexpr std::string_view fn = "settled_band";
   check_signal(fn, t, "e", e);
   check_fraction(fn, fraction);
-  if (!(std::isfinite(window) && window > 0.0)) {
-    std::ostringstream os;
-    os << "window: must be finite and > 0, got " << window;
-    fail(fn, os.str());
-  }
+  check_window(fn, window);
   SettledBand out;
   if (!std::isfinite(peak_of(e))) {
     out.band = out.settling_time = kNaN;
@@ -554,11 +558,7 @@ double mean_rate(std::span<const double> t, std::span<const double> x) {
 double final_window_mean(std::span<const double> t, std::span<const double> y, double window) {
   constexpr std::string_view fn = "final_window_mean";
   check_signal(fn, t, "y", y);
-  if (!(std::isfinite(window) && window > 0.0)) {
-    std::ostringstream os;
-    os << "window: must be finite and > 0, got " << window;
-    fail(fn, os.str());
-  }
+  check_window(fn, window);
   const double start = std::max(t.front(), t.back() - window);
   return integrate(fn, "y", t, y, start, [](double, double v) { return v; }) / (t.back() - start);
 }

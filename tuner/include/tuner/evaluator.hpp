@@ -216,6 +216,7 @@ class Evaluator {
     bool kept = false;
     double cost_without = 0.0;  ///< aggregate tuning cost of the given params
     double cost_with = 0.0;     ///< aggregate tuning cost with the fitted weights
+    double cost() const { return kept ? cost_with : cost_without; }  ///< that of `params`
   };
   /// fit_rbf(), kept only when it does not raise the cost: the given and the fitted params are
   /// scored on the tuning scenarios with the draws (run, batch), and the fitted ones are kept
