@@ -216,6 +216,13 @@ Controller::Controller(std::string type, const plant::Model& nominal,
 }
 Controller::~Controller() = default;
 
+std::string ParamInfo::admissible_range() const {
+  if (log_scale) return "(0, inf)";
+  std::ostringstream o;
+  o << "[" << lower << ", " << upper << "]";
+  return o.str();
+}
+
 int Controller::add_parameter(ParamInfo info) {
   parameters_.push_back(std::move(info));
   return static_cast<int>(parameters_.size()) - 1;
@@ -254,11 +261,9 @@ bool Controller::IsValid(const Params& p, std::string* why) const {
   for (size_t i = 0; i < parameters_.size(); ++i) {
     const auto& info = parameters_[i];
     const double v = p.values[i];
-    if (!std::isfinite(v) || v < info.lower || v > info.upper) {
-      std::ostringstream rule;
-      rule << "must be finite and in [" << info.lower << ", " << info.upper << "]";
-      return fail(why, "params." + info.name, v, rule.str());
-    }
+    if (!info.admissible(v))
+      return fail(why, "params." + info.name, v,
+                  "must be finite and in " + info.admissible_range());
   }
   return check_params(p, why);
 }

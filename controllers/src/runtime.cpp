@@ -111,10 +111,9 @@ Params params_from_gain_file(const GainFile& file, const Controller& controller,
                             "; its parameters: " + parameter_list(controller));
     const ParamInfo& info = infos[static_cast<size_t>(idx)];
     const double v = rounded(e.value, precision);
-    if (!std::isfinite(v) || v < info.lower || v > info.upper)
+    if (!info.admissible(v))
       bad(ip + "/value", number(v) + " (" + e.name + ", " + info.unit +
-                             "): must be finite and in [" + number(info.lower) + ", " +
-                             number(info.upper) + "]");
+                             "): must be finite and in " + info.admissible_range());
     if (given[static_cast<size_t>(idx)]) bad(ip + "/name", "\"" + e.name + "\" is given twice");
     given[static_cast<size_t>(idx)] = true;
     p.values[static_cast<size_t>(idx)] = v;

@@ -564,18 +564,20 @@ ControllerCheck check_controller(const json* ctrl, const std::string& ptr,
                                  : info->log_scale;
       const double val =
           v.is_number() ? v.get<double>() : number(field(v, "value")).value_or(info->default_value);
-      const std::string admissible = " (" + type + " accepts " + info->name + " in [" +
-                                     number_text(info->lower) + ", " + number_text(info->upper) +
-                                     "])";
+      const std::string admissible = " (" + type + " accepts " + info->name + " in " +
+                                     (info->log_scale ? std::string("(0, inf)")
+                                                      : "[" + number_text(info->lower) + ", " +
+                                                            number_text(info->upper) + "]") +
+                                     ")";
       bool bounds_ok = true;
-      if (field(v, "lower") && lo < info->lower) {
-        out->add(pp + "/lower", "must be >= " + number_text(info->lower) + admissible + ", got " +
-                                    number_text(lo));
-        bounds_ok = false;
-      }
-      if (field(v, "upper") && hi > info->upper) {
-        out->add(pp + "/upper", "must be <= " + number_text(info->upper) + admissible + ", got " +
-                                    number_text(hi));
+      for (const auto& [key, bound] :
+           {std::pair<const char*, double>{"lower", lo}, {"upper", hi}}) {
+        if (!field(v, key) || info->admissible(bound)) continue;
+        const bool low = std::string(key) == "lower";
+        out->add(pp + "/" + key, (info->log_scale ? std::string("must be finite and > 0")
+                                  : low           ? "must be >= " + number_text(info->lower)
+                                                  : "must be <= " + number_text(info->upper)) +
+                                     admissible + ", got " + number_text(bound));
         bounds_ok = false;
       }
       if (bounds_ok && !(lo < hi)) {
@@ -592,12 +594,17 @@ ControllerCheck check_controller(const json* ctrl, const std::string& ptr,
         out->add(pp + (field(v, "lower") ? "/lower" : "/log_scale"),
                  "log_scale needs lower > 0, got lower " + number_text(lo));
       }
-      if (bounds_ok && (val < lo || val > hi)) {
-        const std::string where = v.is_number() ? pp : pp + "/value";
-        if (v.is_number() || field(v, "value")) {
-          out->add(where, "must be in [" + number_text(lo) + ", " + number_text(hi) + "]" +
-                              (v.is_number() ? admissible : std::string()) + ", got " +
-                              number_text(val));
+      if (v.is_number()) {  // a fixed value: any the controller accepts
+        if (!info->admissible(val))
+          out->add(pp, "must be " +
+                           (info->log_scale ? std::string("finite and > 0")
+                                            : "in [" + number_text(info->lower) + ", " +
+                                                  number_text(info->upper) + "]") +
+                           admissible + ", got " + number_text(val));
+      } else if (bounds_ok && (val < lo || val > hi)) {
+        if (field(v, "value")) {
+          out->add(pp + "/value", "must be in [" + number_text(lo) + ", " + number_text(hi) +
+                                      "], got " + number_text(val));
         } else {
           out->add(pp, "the default value " + number_text(val) + " lies outside [" +
                            number_text(lo) + ", " + number_text(hi) +

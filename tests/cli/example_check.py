@@ -12,7 +12,10 @@ tuning cost: the gains a user of a comparison would take), from its diagnostics 
   - on every tuning and held-out scenario, every channel: time at saturation <= 5 %, share of
     steps whose torque increment reverses sign <= 0.2, speed within its rated speed (plant
     velocity_limit, where the plant gives one); every rollout completed;
-  - no term left unexcited by every tuning scenario.
+  - no term left unexcited by every tuning scenario;
+  - a delay margin: with every drive one control period late, every tuning rollout completes
+    and the tuning cost is at most twice the tuned one (gains at the loop's stability limit
+    fail this).
 Prints one line per run and exits 1 listing every failed check.
 """
 import json
@@ -50,16 +53,28 @@ def check(run):
             speed = c["peak_velocity_ratio"]  # None: not finite
             if speed is None or not speed <= 1.0:
                 bad.append(f'{where}: {c["channel"]} at {speed} x its rated speed')
+    late = d["late_drives_cost"]
+    if late is None or not late <= 2 * t:
+        bad.append(f"{who}: with drives one period late the tuning cost is {late}, more than "
+                   f"twice the tuned {t:.4g}")
+    for s in d["scenarios"]:
+        if not s["held_out"] and not s["late_drives_completed"]:
+            bad.append(f'{who}: "{s["scenario"]}" with drives one period late stopped early')
     for f in d["flags"]:
         if f["code"] == "not_excited" and f["severity"] == "warning":
             bad.append(f'{who}: {f["message"]}')
     sat = max(c["saturation_fraction"] for s in d["scenarios"] for c in s["channels"])
     rev = max(c["reversal_fraction"] for s in d["scenarios"] for c in s["channels"])
     edge = min(min(p["position"], 1 - p["position"]) for p in d["parameters"])
+    step = d["thresholds"]["sensitivity_step"]
+    worst = max((c for p in d["sensitivity"] for c in (p["cost_down"], p["cost_up"])
+                 if c is not None), default=t) / t
     print(f"{who}: tuning {t:.4g}, held-out {v if v is None else format(v, '.4g')}, ratio "
           f"{ratio if ratio is None else format(ratio, '.3g')}, defaults "
           f'{d["default_tuning_cost"]:.4g}, closest to a bound {100 * edge:.1f} %, max time at '
-          f"limit {sat:.3f}, max reversal {rev:.3f}: {'ok' if not bad else 'FAILED'}")
+          f"limit {sat:.3f}, max reversal {rev:.3f}, late drives x{(late or float('nan')) / t:.3g}, "
+          f"worst {100 * step:.0f} % move of one parameter x{worst:.3g}: "
+          f"{'ok' if not bad else 'FAILED'}")
     return bad
 
 

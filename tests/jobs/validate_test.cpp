@@ -47,6 +47,24 @@ TEST(JobValidate, EmptyJobIsValid) {
   EXPECT_TRUE(jobs::validate(json::object()).empty());
 }
 
+TEST(JobValidate, ALogScaledGainsBoxWidensToAnyPositiveBoundALinearOneStaysInItsRange) {
+  // k_arm (log-scaled, default box [0.01, 1000]) takes any positive bounds and a fixed value
+  // outside its default box; alpha (linear, [0.1, 1]) does not.
+  const json wide = {
+      {"controller",
+       {{"parameters",
+         {{"k_arm", {{"lower", 1e-4}, {"upper", 1e5}, {"value", 5e4}}}, {"k_x", 120.0}}}}}};
+  EXPECT_TRUE(jobs::validate(wide).empty()) << dump(jobs::validate(wide));
+  const json zero = {{"controller", {{"parameters", {{"k_arm", {{"lower", 0.0}}}}}}}};
+  const auto issues = jobs::validate(zero);
+  ASSERT_EQ(issues.size(), 1u) << dump(issues);
+  EXPECT_EQ(issues[0].pointer, "/controller/parameters/k_arm/lower");
+  EXPECT_NE(issues[0].message.find("must be finite and > 0"), std::string::npos)
+      << issues[0].message;
+  const json fixed_alpha = {{"controller", {{"parameters", {{"alpha", 1.2}}}}}};
+  EXPECT_EQ(jobs::validate(fixed_alpha).size(), 1u);
+}
+
 TEST(JobValidate, ASchemaKeyIsAcceptedAndAnExperimentFileIsNamedAsSuch) {
   EXPECT_TRUE(jobs::validate(json{{"$schema", "./job.schema.json"}, {"name", "x"}}).empty());
   const auto issues = jobs::validate(

@@ -148,5 +148,106 @@ TEST(Diagnostics, EveryRunCarriesThemAndTheDefaultsAreScoredWithTheFinalDraws) {
   EXPECT_EQ(r.to_json()["diagnostics"]["parameters"].size(), r.tuned_names.size());
 }
 
+TEST(Diagnostics, TheDelayMarginAndTheMovesAreTheScoresOfThoseGainsAndPlants) {
+  // Raw costs (no normalisation), so that a second problem whose drives are late by
+  // construction scores the same rollouts as score_late_drives(): exactly equal.
+  TuningProblem p = short_problem();
+  p.objective.normalise = false;
+  for (Scenario& s : p.scenarios) s.actuation = plant::Actuation::typical();
+  p.scenarios[1].own_drives = true;  // a margin case of the job's own: keeps its drives
+  Evaluator ev(p, 2);
+  OptimizerSpec spec;
+  spec.type = "random";
+  spec.options = {{"batch", 4}};
+  const RunResult r = run_tuning(ev, spec, 1, 1, 8);
+  ASSERT_TRUE(r.diagnostics.has_value());
+  const Diagnostics& d = *r.diagnostics;
+
+  TuningProblem late = p;
+  late.scenarios[0].actuation.wheels.delay = 2;  // typical: 1 period
+  late.scenarios[0].actuation.joints.delay = 2;
+  Evaluator ev_late(late, 1);
+  double agg = 0.0;
+  const auto scores = ev_late.score(r.best_params, late.scenarios, 1, kFinalScoreBatch, &agg);
+  EXPECT_EQ(d.late_drives_cost, agg);
+  EXPECT_EQ(d.delay_margin_ratio, agg / d.tuning_cost);
+  EXPECT_EQ(d.scenarios[0].late_drives_cost, scores[0].cost);
+  EXPECT_NE(scores[0].cost, d.scenarios[0].cost);  // the delay changes the rollout
+  EXPECT_TRUE(std::isnan(d.scenarios[1].late_drives_cost));
+  EXPECT_EQ(scores[1].cost, d.scenarios[1].cost);  // its own drives: unchanged
+
+  // Each move: x (1.1) up and x / 1.1 down for these log-scaled gains, inside their bounds.
+  ASSERT_EQ(d.sensitivity.size(), r.best_x.size());
+  for (int j = 0; j < r.best_x.size(); ++j) {
+    const ParameterSensitivity& m = d.sensitivity[static_cast<size_t>(j)];
+    EXPECT_EQ(m.name, r.tuned_names[static_cast<size_t>(j)]);
+    ASSERT_TRUE(ev.bounds().is_log(j));
+    const double up = std::min(r.best_x(j) * 1.1, ev.bounds().upper(j));
+    const double down = std::max(r.best_x(j) / 1.1, ev.bounds().lower(j));
+    EXPECT_EQ(m.value_up, up);
+    EXPECT_EQ(m.value_down, down);
+    Eigen::VectorXd x = r.best_x;
+    x(j) = up;
+    double cost_up = 0.0;
+    ev.score(ev.params_for(x), p.scenarios, 1, kFinalScoreBatch, &cost_up);
+    EXPECT_EQ(m.cost_up, cost_up) << m.name;
+    x(j) = down;
+    double cost_down = 0.0;
+    ev.score(ev.params_for(x), p.scenarios, 1, kFinalScoreBatch, &cost_down);
+    EXPECT_EQ(m.cost_down, cost_down) << m.name;
+    EXPECT_EQ(m.ratio, std::max(cost_up, cost_down) / d.tuning_cost);
+  }
+}
+
+TEST(Diagnostics, ALateDriveWarnsAboveItsRatioAndASensitiveParameterInforms) {
+  Diagnostics d;
+  d.tuning_cost = 0.4;
+  d.default_tuning_cost = 0.8;
+  d.late_drives_cost = 0.8;
+  d.delay_margin_ratio = 2.0;  // at the limit: no flag
+  ParameterSensitivity m;
+  m.name = "alpha";
+  m.value_down = 0.5;
+  m.value_up = 0.6;
+  m.cost_down = 40.0;
+  m.cost_up = 0.41;
+  m.ratio = 100.0;
+  d.sensitivity.push_back(m);
+  ScenarioDiagnostics s;
+  s.scenario = "nominal";
+  s.cost = 0.4;
+  s.late_drives_cost = 0.8;
+  d.scenarios.push_back(s);
+  add_flags(&d);
+  EXPECT_FALSE(has_flag(d, "delay_margin"));
+  ASSERT_TRUE(has_flag(d, "sensitive"));
+  EXPECT_TRUE(d.pass());  // information only
+  for (const auto& f : d.flags)
+    if (f.code == "sensitive") {
+      EXPECT_EQ(f.severity, "info");
+      EXPECT_NE(f.message.find("down (to 0.5)"), std::string::npos) << f.message;
+    }
+
+  Diagnostics late = d;
+  late.flags.clear();
+  late.late_drives_cost = 0.81;
+  late.delay_margin_ratio = 0.81 / 0.4;
+  late.scenarios[0].late_drives_cost = 0.81;
+  add_flags(&late);
+  EXPECT_TRUE(has_flag(late, "delay_margin"));
+  EXPECT_FALSE(late.pass());
+
+  Diagnostics stopped = d;  // a late rollout that stops early is named
+  stopped.flags.clear();
+  stopped.late_drives_cost = 150.0;
+  stopped.delay_margin_ratio = 150.0 / 0.4;
+  stopped.scenarios[0].late_drives_completed = false;
+  add_flags(&stopped);
+  bool named = false;
+  for (const auto& f : stopped.flags)
+    if (f.code == "delay_margin") named = f.message.find("nominal stopped early") != f.message.npos;
+  EXPECT_TRUE(named);
+}
+
 }  // namespace
 }  // namespace tuner

@@ -2,13 +2,14 @@
 
 namespace tuner_cli {
 
-tuner::Scenario scenario_from_job(const jobs::ScenarioSpec& s, const std::string& pointer,
-                                  std::vector<jobs::JobIssue>* issues) {
+tuner::Scenario scenario_from_job(const jobs::ScenarioSpec& s, const plant::Actuation& job_drives,
+                                  const std::string& pointer, std::vector<jobs::JobIssue>* issues) {
   tuner::Scenario out;
   out.name = s.name;
   out.env = s.environment;
   out.noise = s.sensor_noise;
   out.actuation = s.actuation;
+  out.own_drives = !(s.actuation == job_drives);
   out.sensing = s.sensing;
   if (s.has_payload) {
     out.payload_mass = s.payload.mass;
@@ -40,11 +41,12 @@ tuner::TuningProblem problem_from_job(const jobs::JobSpec& job, const std::strin
     if (ps.tuned) p.bounds.push_back({ps.name, ps.lower, ps.upper, ps.log_scale});
   p.scenarios.clear();
   for (size_t i = 0; i < job.scenarios.size(); ++i)
-    p.scenarios.push_back(
-        scenario_from_job(job.scenarios[i], "/scenarios/" + std::to_string(i), &issues));
+    p.scenarios.push_back(scenario_from_job(job.scenarios[i], job.actuation,
+                                            "/scenarios/" + std::to_string(i), &issues));
   for (size_t i = 0; i < job.validation_scenarios.size(); ++i)
-    p.validation.push_back(scenario_from_job(
-        job.validation_scenarios[i], "/validation_scenarios/" + std::to_string(i), &issues));
+    p.validation.push_back(scenario_from_job(job.validation_scenarios[i], job.actuation,
+                                             "/validation_scenarios/" + std::to_string(i),
+                                             &issues));
   p.reference.base = job.reference.base;
   p.reference.arm = job.reference.arm;
   if (!job.reference.arm_initial_guess.empty())

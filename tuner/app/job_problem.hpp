@@ -10,8 +10,9 @@ namespace tuner_cli {
 /// the few combinations the engine does not support yet.
 tuner::TuningProblem problem_from_job(const jobs::JobSpec& job, const std::string& file);
 
-/// Engine scenario of a job scenario (index: position in its list, for error pointers).
-tuner::Scenario scenario_from_job(const jobs::ScenarioSpec& s, const std::string& pointer,
-                                  std::vector<jobs::JobIssue>* issues);
+/// Engine scenario of a job scenario (pointer: its place in the job, for error messages);
+/// job_drives: the job's /actuation (Scenario::own_drives when the scenario's differ).
+tuner::Scenario scenario_from_job(const jobs::ScenarioSpec& s, const plant::Actuation& job_drives,
+                                  const std::string& pointer, std::vector<jobs::JobIssue>* issues);
 
 }  // namespace tuner_cli

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <tuple>
 
 #include "tuner/evaluator.hpp"
 #include "tuner/metrics.hpp"
@@ -77,6 +78,14 @@ std::vector<ParameterPosition> parameter_positions(const Bounds& b,
   return out;
 }
 
+std::pair<double, double> sensitivity_moves(const Bounds& b, const Eigen::VectorXd& x, int j,
+                                            double step) {
+  const double v = x(j);
+  const double down = b.is_log(j) ? v / (1.0 + step) : v - step * std::abs(v);
+  const double up = b.is_log(j) ? v * (1.0 + step) : v + step * std::abs(v);
+  return {std::clamp(down, b.lower(j), b.upper(j)), std::clamp(up, b.lower(j), b.upper(j))};
+}
+
 void add_flags(Diagnostics* d) {
   const DiagnosticThresholds& th = d->thresholds;
   auto flag = [&](const char* severity, const char* code, std::string message, std::string advice) {
@@ -94,6 +103,42 @@ void add_flags(Diagnostics* d) {
              (upper ? "larger" : "smaller") +
              " values, add what limits them in practice (saturation/reversal penalties, a "
              "scenario with noise or a payload)");
+  }
+  if (std::isfinite(d->delay_margin_ratio) && d->delay_margin_ratio > th.delay_margin_ratio) {
+    std::string where;  // the scenarios whose late-drive rollout stopped or cost the most
+    double worst = -1.0;
+    for (const ScenarioDiagnostics& s : d->scenarios) {
+      if (s.held_out) continue;
+      if (!s.late_drives_completed) {
+        where += (where.empty() ? "" : ", ") + s.scenario + " stopped early";
+      } else if (s.cost > 0.0 && s.late_drives_cost / s.cost > worst) {
+        worst = s.late_drives_cost / s.cost;
+        if (where.find("stopped") == std::string::npos) where = s.scenario + " x" + g3(worst);
+      }
+    }
+    flag("warning", "delay_margin",
+         "with every drive one control period late the tuning cost is " + g3(d->late_drives_cost) +
+             ", " + g3(d->delay_margin_ratio) + " times the tuned " + g3(d->tuning_cost) +
+             " (limit " + g3(th.delay_margin_ratio) + "; " + where + ")",
+         "the gains sit at the loop's stability limit, which a slower bus cycle, a busy "
+         "controller or a slower drive crosses: tune with a margin by adding a tuning scenario "
+         "whose drives are one period late (actuation.wheels.delay and actuation.joints.delay "
+         "+ 1), or lower the upper bounds of the gains");
+  }
+  for (const ParameterSensitivity& p : d->sensitivity) {
+    if (!(p.ratio > th.sensitivity_ratio)) continue;
+    const bool up =  // the side that costs more (an unscored side never)
+        std::isnan(p.cost_down) || (!std::isnan(p.cost_up) && p.cost_up > p.cost_down);
+    flag("info", "sensitive",
+         p.name + " moved " + pct(th.sensitivity_step) + (up ? " up (to " : " down (to ") +
+             g3(up ? p.value_up : p.value_down) + ") multiplies the tuning cost by " + g3(p.ratio) +
+             " (" + g3(d->tuning_cost) + " -> " + g3(up ? p.cost_up : p.cost_down) + "; limit " +
+             g3(th.sensitivity_ratio) + ")",
+         "the gains work in a narrow range of " + p.name +
+             ": keep its value exact on the target (gain files carry full precision), and "
+             "check the delay margin; a structural parameter such as a fractional order changes "
+             "the meaning of the gains it scales, so a narrow range there is not by itself a "
+             "risk");
   }
   if (std::isfinite(d->heldout_ratio) && d->heldout_ratio > th.heldout_ratio) {
     flag("warning", "heldout_ratio",
@@ -203,7 +248,7 @@ void add_flags(Diagnostics* d) {
   }
 }
 
-Diagnostics diagnose(Evaluator& ev, const Eigen::VectorXd& x,
+Diagnostics diagnose(Evaluator& ev, const Eigen::VectorXd& x, const controllers::Params& tuned,
                      const std::vector<ScenarioScore>& tuning,
                      const std::vector<ScenarioScore>& validation,
                      const std::vector<std::vector<ChannelDiagnostics>>& channels,
@@ -234,6 +279,41 @@ Diagnostics diagnose(Evaluator& ev, const Eigen::VectorXd& x,
   d.validation_cost = aggregate(validation);
   if (std::isfinite(d.validation_cost) && d.tuning_cost > 0.0)
     d.heldout_ratio = d.validation_cost / d.tuning_cost;
+  std::vector<ScenarioScore> late = ev.score_late_drives(tuned, 1, run, batch, &d.late_drives_cost);
+  if (std::isfinite(d.tuning_cost) && d.tuning_cost > 0.0)
+    d.delay_margin_ratio = d.late_drives_cost / d.tuning_cost;
+  {  // each tuned parameter moved alone, every move scored in one parallel batch
+    std::vector<controllers::Params> moved;
+    std::vector<std::pair<size_t, int>> slot;  // (parameter, 0 down / 1 up) of moved[i]
+    for (int j = 0; j < static_cast<int>(x.size()); ++j) {
+      ParameterSensitivity s;
+      s.name = d.parameters[static_cast<size_t>(j)].name;
+      std::tie(s.value_down, s.value_up) =
+          sensitivity_moves(ev.bounds(), x, j, thresholds.sensitivity_step);
+      for (int side = 0; side < 2; ++side) {
+        const double v = side ? s.value_up : s.value_down;
+        if (v == x(j)) continue;
+        Eigen::VectorXd xm = x;
+        xm(j) = v;
+        controllers::Params p = ev.params_for(xm);
+        p.rbf = tuned.rbf;
+        moved.push_back(std::move(p));
+        slot.emplace_back(static_cast<size_t>(j), side);
+      }
+      d.sensitivity.push_back(s);
+    }
+    std::vector<double> costs;
+    if (!moved.empty()) ev.score_many(moved, pb.scenarios, run, batch, &costs);
+    for (size_t i = 0; i < slot.size(); ++i) {
+      ParameterSensitivity& s = d.sensitivity[slot[i].first];
+      (slot[i].second ? s.cost_up : s.cost_down) = costs[i];
+    }
+    for (ParameterSensitivity& s : d.sensitivity) {
+      const double worst = std::fmax(s.cost_down, s.cost_up);  // NaN only if both are
+      if (std::isfinite(d.tuning_cost) && d.tuning_cost > 0.0 && !std::isnan(worst))
+        s.ratio = worst / d.tuning_cost;
+    }
+  }
   std::vector<ScenarioScore> rt, rvl;
   if (pb.objective.normalise) {
     rt = ev.score_reference(pb.scenarios, run, batch, &d.reference_tuning_cost);
@@ -258,6 +338,10 @@ Diagnostics diagnose(Evaluator& ev, const Eigen::VectorXd& x,
       sd.peak_traction_ratio = scores[s].result.metrics.peak_traction_ratio;
       if (s < defs.size()) sd.default_cost = defs[s].cost;
       if (s < refs.size()) sd.reference_cost = refs[s].cost;
+      if (!held && s < late.size() && !pb.scenarios[s].own_drives) {
+        sd.late_drives_cost = late[s].cost;
+        sd.late_drives_completed = late[s].result.completed();
+      }
       if (k < channels.size()) sd.channels = channels[k];
       if (k < rv.size())
         for (size_t i = 0; i < pb.objective.terms.size(); ++i) {
@@ -290,6 +374,14 @@ json Diagnostics::to_json() const {
                       {"log_scale", p.log_scale},
                       {"position", p.position},
                       {"near_bound", p.near_bound}});
+  json sens = json::array();
+  for (const ParameterSensitivity& p : sensitivity)
+    sens.push_back({{"name", p.name},
+                    {"value_down", p.value_down},
+                    {"value_up", p.value_up},
+                    {"cost_down", num(p.cost_down)},
+                    {"cost_up", num(p.cost_up)},
+                    {"ratio", num(p.ratio)}});
   json scenarios = json::array();
   for (const ScenarioDiagnostics& s : this->scenarios) {
     json channels = json::array();
@@ -314,6 +406,8 @@ json Diagnostics::to_json() const {
                          {"cost", num(s.cost)},
                          {"default_cost", num(s.default_cost)},
                          {"reference_cost", num(s.reference_cost)},
+                         {"late_drives_cost", num(s.late_drives_cost)},
+                         {"late_drives_completed", s.late_drives_completed},
                          {"channels", channels},
                          {"traction_loss_fraction", num(s.traction_loss_fraction)},
                          {"peak_traction_ratio", num(s.peak_traction_ratio)},
@@ -338,11 +432,17 @@ json Diagnostics::to_json() const {
                {{"bound_margin", thresholds.bound_margin},
                 {"heldout_ratio", thresholds.heldout_ratio},
                 {"saturation", thresholds.saturation},
-                {"reversal", thresholds.reversal}}},
+                {"reversal", thresholds.reversal},
+                {"sensitivity_step", thresholds.sensitivity_step},
+                {"sensitivity_ratio", thresholds.sensitivity_ratio},
+                {"delay_margin_ratio", thresholds.delay_margin_ratio}}},
               {"parameters", params},
+              {"sensitivity", sens},
               {"tuning_cost", num(tuning_cost)},
               {"validation_cost", num(validation_cost)},
               {"heldout_ratio", num(heldout_ratio)},
+              {"late_drives_cost", num(late_drives_cost)},
+              {"delay_margin_ratio", num(delay_margin_ratio)},
               {"default_tuning_cost", num(default_tuning_cost)},
               {"default_validation_cost", num(default_validation_cost)},
               {"reference_tuning_cost", num(reference_tuning_cost)},

@@ -446,6 +446,19 @@ std::vector<std::vector<ScenarioScore>> Evaluator::score_many(
   return score_with(*controller_, params, scenarios, run, batch, aggregates, nullptr);
 }
 
+std::vector<ScenarioScore> Evaluator::score_late_drives(const controllers::Params& params,
+                                                        int extra_delay, std::uint64_t run,
+                                                        std::uint64_t batch, double* aggregate) {
+  if (extra_delay < 0)
+    throw std::invalid_argument("score_late_drives: extra_delay must be >= 0, got " +
+                                std::to_string(extra_delay));
+  std::vector<double> aggregates;
+  auto out = score_with(*controller_, std::span<const controllers::Params>(&params, 1),
+                        problem_->scenarios, run, batch, &aggregates, nullptr, extra_delay);
+  if (aggregate) *aggregate = aggregates.front();
+  return std::move(out.front());
+}
+
 std::vector<ScenarioScore> Evaluator::score_reference(const std::vector<Scenario>& scenarios,
                                                       std::uint64_t run, std::uint64_t batch,
                                                       double* aggregate) {
@@ -464,7 +477,7 @@ std::vector<std::vector<ScenarioScore>> Evaluator::score_with(
     const controllers::Controller& controller, std::span<const controllers::Params> params,
     const std::vector<Scenario>& scenarios, std::uint64_t run, std::uint64_t batch,
     std::vector<double>* aggregates,
-    std::vector<std::vector<std::vector<ChannelDiagnostics>>>* channels) {
+    std::vector<std::vector<std::vector<ChannelDiagnostics>>>* channels, int extra_delay) {
   const TuningProblem& pb = *problem_;
   const bool validation = &scenarios == &pb.validation;
   const auto& plants = validation ? impl_->validation_plants : impl_->true_plants;
@@ -474,8 +487,13 @@ std::vector<std::vector<ScenarioScore>> Evaluator::score_with(
   std::vector<std::vector<ScenarioScore>> out(np, std::vector<ScenarioScore>(ns));
   if (channels) channels->assign(np, std::vector<std::vector<ChannelDiagnostics>>(ns));
   std::vector<Scenario> draws;
-  for (size_t u = 0; u < ns; ++u)
+  for (size_t u = 0; u < ns; ++u) {
     draws.push_back(scenario_with_draws(scenarios[u], pb.job_seed, run, batch, u));
+    if (!scenarios[u].own_drives) {
+      draws.back().actuation.wheels.delay += extra_delay;
+      draws.back().actuation.joints.delay += extra_delay;
+    }
+  }
   impl_->arena->execute([&] {
     tbb::parallel_for(0, static_cast<int>(np * ns), [&](int k) {
       const size_t i = static_cast<size_t>(k) / std::max<size_t>(ns, 1),

@@ -28,6 +28,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
@@ -47,9 +48,17 @@ struct ParamInfo {
   std::string unit;         ///< e.g. "1/s^alpha", "N m/rad", "-"
   std::string description;  ///< one line
   double default_value = 0.0;
-  double lower = 0.0;      ///< inclusive
-  double upper = 0.0;      ///< inclusive
+  double lower = 0.0;      ///< inclusive; the default search box
+  double upper = 0.0;      ///< inclusive; the default search box
   bool log_scale = false;  ///< search in log space (gains spanning decades); requires lower > 0
+  /// The values the controller accepts (a job's bounds may widen the search box up to them): a
+  /// log-scaled parameter (a gain or a weight) takes any finite value > 0, a linear one (an
+  /// order, a fraction, a gain that may be 0) stays in [lower, upper].
+  bool admissible(double v) const {
+    return std::isfinite(v) && (log_scale ? v > 0.0 : v >= lower && v <= upper);
+  }
+  /// The admissible range as text: "(0, inf)" or "[lower, upper]" (%g).
+  std::string admissible_range() const;
 };
 
 /// Tuned numbers. `values` follows Controller::parameters(); `rbf` is empty (use the default

@@ -39,6 +39,7 @@ struct ActuatorSpec {
   /// N m/s, largest |dr/dt| of the (saturated) command; +inf: none. > 0.
   double rate_limit = std::numeric_limits<double>::infinity();
   bool ideal() const { return time_constant == 0.0 && delay == 0 && !(rate_limit < kInf); }
+  bool operator==(const ActuatorSpec&) const = default;
   /// Names the field and the rule ("time_constant: must be finite and >= 0, got -1").
   bool IsValid(std::string* why) const;
   static constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -48,6 +49,7 @@ struct ActuatorSpec {
 struct Actuation {
   ActuatorSpec wheels{}, joints{};
   bool ideal() const { return wheels.ideal() && joints.ideal(); }
+  bool operator==(const Actuation&) const = default;
   /// The drives of a typical mobile manipulator (the job's default; docs/plant.md gives the
   /// reasoning behind each figure): wheels (hub motors) lag 1 ms, joints 0.5 ms, one control
   /// period of transport delay each, no torque-rate limit.

@@ -11,6 +11,13 @@
 //  - per actuator channel and scenario: time at saturation (> `saturation`, 5 %), peak command
 //    over the limit, torque total variation per second, and the share of steps whose torque
 //    increment reverses sign (> `reversal`, 0.2; a period-2 limit cycle scores ~1);
+//  - the delay margin: the tuning cost with every drive one control period later than the
+//    scenarios say (those with drives of their own, the job's margin cases, keep theirs),
+//    above `delay_margin_ratio` (2) times the tuned cost: the gains sit at the loop's
+//    stability limit, which a slower bus cycle or drive crosses;
+//  - per tuned parameter (information): the tuning cost with that parameter alone moved by
+//    `sensitivity_step` (10 %) either way, flagged above `sensitivity_ratio` (2) times the
+//    tuned cost;
 //  - objective terms that a scenario does not excite (reference value below the term's floor);
 //  - rollouts of the final gains that did not complete.
 // Each flag names what it found and says what to do. Severity "warning" fails the check
@@ -27,6 +34,7 @@
 #include <utility>
 #include <vector>
 
+#include "controllers/controller.hpp"
 #include "plant/model.hpp"
 #include "tuner/optimizer.hpp"
 #include "tuner/rollout.hpp"
@@ -34,10 +42,13 @@
 namespace tuner {
 
 struct DiagnosticThresholds {
-  double bound_margin = 0.01;  ///< fraction of the (log) range
-  double heldout_ratio = 1.5;  ///< held-out / tuning cost
-  double saturation = 0.05;    ///< fraction of the time at a limit, per channel
-  double reversal = 0.2;       ///< reversal fraction, per channel
+  double bound_margin = 0.01;       ///< fraction of the (log) range
+  double heldout_ratio = 1.5;       ///< held-out / tuning cost
+  double saturation = 0.05;         ///< fraction of the time at a limit, per channel
+  double reversal = 0.2;            ///< reversal fraction, per channel
+  double sensitivity_step = 0.1;    ///< relative move of one tuned parameter, -
+  double sensitivity_ratio = 2.0;   ///< perturbed / tuned tuning cost
+  double delay_margin_ratio = 2.0;  ///< tuning cost with drives one period late / tuned
 };
 
 /// Actuator figures of one channel of one rollout.
@@ -65,6 +76,11 @@ struct ScenarioDiagnostics {
   /// The untuned defaults' and the reference controller's costs, with the same draws.
   double default_cost = std::numeric_limits<double>::quiet_NaN();
   double reference_cost = std::numeric_limits<double>::quiet_NaN();
+  /// Tuning scenarios only: the tuned gains' cost with every drive one control period later
+  /// (Evaluator::score_late_drives), and whether that rollout completed; NaN and true for a
+  /// scenario with drives of its own (Scenario::own_drives), which keeps them.
+  double late_drives_cost = std::numeric_limits<double>::quiet_NaN();
+  bool late_drives_completed = true;
   std::vector<ChannelDiagnostics> channels;
   /// Metrics::traction_loss_fraction and peak_traction_ratio of the tuned gains (mobile
   /// bases; NaN for a fixed base).
@@ -89,10 +105,28 @@ struct ParameterPosition {
   bool near_bound = false;
 };
 
+/// One tuned parameter moved alone, the others at their tuned values (same draws as the final
+/// scoring, the tuned RBF weights kept): value_up = x (1 + step) and value_down = x / (1 + step)
+/// for a log-scaled parameter, x (1 +- step) otherwise, each clipped to the bounds. A side whose
+/// move leaves the value unchanged (at a bound; a linear parameter at 0) is not scored (NaN).
+struct ParameterSensitivity {
+  std::string name;
+  double value_down = 0.0, value_up = 0.0;                      ///< the parameter's unit
+  double cost_down = std::numeric_limits<double>::quiet_NaN();  ///< tuning cost there
+  double cost_up = std::numeric_limits<double>::quiet_NaN();
+  /// max(cost_down, cost_up) / the tuned tuning cost (NaN when neither side was scored).
+  double ratio = std::numeric_limits<double>::quiet_NaN();
+};
+
+/// The moved values of parameter j of x (ParameterSensitivity): {down, up}.
+std::pair<double, double> sensitivity_moves(const Bounds& bounds, const Eigen::VectorXd& x, int j,
+                                            double step);
+
 struct DiagnosticFlag {
   std::string severity;  ///< "warning" | "info"
   std::string code;      ///< near_bound, heldout_ratio, worse_than_defaults,
-                         ///< worse_than_reference, saturation, reversal, not_excited, failed
+                         ///< worse_than_reference, saturation, reversal, not_excited, failed,
+                         ///< delay_margin, sensitive (info), traction, velocity_limit
   std::string message;   ///< what was found, with the numbers
   std::string advice;    ///< what to do
 };
@@ -109,9 +143,13 @@ struct Diagnostics {
   };
   std::vector<Penalty> penalties;
   std::vector<ParameterPosition> parameters;
+  std::vector<ParameterSensitivity> sensitivity;  ///< one per tuned parameter
   double tuning_cost = std::numeric_limits<double>::quiet_NaN();
   double validation_cost = std::numeric_limits<double>::quiet_NaN();
   double heldout_ratio = std::numeric_limits<double>::quiet_NaN();  ///< validation / tuning
+  /// The tuning cost with every drive one control period later, and its ratio to tuning_cost.
+  double late_drives_cost = std::numeric_limits<double>::quiet_NaN();
+  double delay_margin_ratio = std::numeric_limits<double>::quiet_NaN();
   double default_tuning_cost = std::numeric_limits<double>::quiet_NaN();
   double default_validation_cost = std::numeric_limits<double>::quiet_NaN();
   double reference_tuning_cost = std::numeric_limits<double>::quiet_NaN();
@@ -135,13 +173,15 @@ void add_flags(Diagnostics* d);
 struct ScenarioScore;
 class Evaluator;
 
-/// The diagnostics of tuned vector x from its final scores on the tuning and validation
-/// scenarios (run, batch: their draws) and the actuator figures of those rollouts (`channels`:
-/// tuning first, then validation; Evaluator::score()). This function scores the untuned
-/// defaults (Evaluator::initial_point()) and the reference controller with the same draws, so
-/// the three are compared on the same noise and gusts.
+/// The diagnostics of tuned vector x (its full parameters `tuned`: Evaluator::params_for(x)
+/// with the final RBF weights) from its final scores on the tuning and validation scenarios
+/// (run, batch: their draws) and the actuator figures of those rollouts (`channels`: tuning
+/// first, then validation; Evaluator::score()). This function scores the untuned defaults
+/// (Evaluator::initial_point()), the reference controller, the tuned gains with late drives and
+/// each parameter's moves (ParameterSensitivity) with the same draws, so all are compared on the
+/// same noise and gusts.
 Diagnostics diagnose(Evaluator& evaluator, const Eigen::VectorXd& x,
-                     const std::vector<ScenarioScore>& tuning,
+                     const controllers::Params& tuned, const std::vector<ScenarioScore>& tuning,
                      const std::vector<ScenarioScore>& validation,
                      const std::vector<std::vector<ChannelDiagnostics>>& channels,
                      std::uint64_t run, std::uint64_t batch,

@@ -195,6 +195,13 @@ class Evaluator {
                                                      const std::vector<Scenario>& scenarios,
                                                      std::uint64_t run, std::uint64_t batch,
                                                      std::vector<double>* aggregates);
+  /// score() on the tuning scenarios with every drive (wheels and joints) `extra_delay` >= 0
+  /// control periods later than the scenario's actuation says, with the same draws and the
+  /// same normalisation as the tuning scenarios: the delay margin of Diagnostics. Scenarios
+  /// with drives of their own (Scenario::own_drives: the job's own margin cases) keep theirs.
+  std::vector<ScenarioScore> score_late_drives(const controllers::Params& params, int extra_delay,
+                                               std::uint64_t run, std::uint64_t batch,
+                                               double* aggregate);
   /// The same for the reference controller with its default gains (costs under this objective,
   /// normalised by its own values from the normalisation draws, so 1 per excited term when the
   /// draws are the same). Throws std::logic_error when the objective does not normalise.
@@ -242,7 +249,7 @@ class Evaluator {
       const controllers::Controller& controller, std::span<const controllers::Params> params,
       const std::vector<Scenario>& scenarios, std::uint64_t run, std::uint64_t batch,
       std::vector<double>* aggregates,
-      std::vector<std::vector<std::vector<ChannelDiagnostics>>>* channels);
+      std::vector<std::vector<std::vector<ChannelDiagnostics>>>* channels, int extra_delay = 0);
   const TuningProblem* problem_;
   std::unique_ptr<controllers::Controller> controller_;
   Bounds bounds_;

@@ -75,6 +75,10 @@ struct Scenario {
   /// ideal by default. The same for every controller.
   plant::Actuation actuation{};
   plant::Sensing sensing{};
+  /// The scenario has drives of its own, other than the job's (a job scenario whose actuation
+  /// differs from the job's /actuation, e.g. a delay-margin case): Evaluator::
+  /// score_late_drives() leaves its drives as they are.
+  bool own_drives = false;
   std::uint64_t noise_seed = 0;
 
   bool IsValid(std::string* why) const;
