@@ -29,7 +29,9 @@ sim() {  # sim OUT ARGS...: simulate, accepting exit 3 (the rollout stopped earl
   set -e
   test "$code" -eq 0 -o "$code" -eq 3
 }
-for scenario in nominal payload crosswind noisy gusts heavier; do
+scenarios=$(python3 -c 'import json, sys; j = json.load(open(sys.argv[1]))
+print(" ".join(s["name"] for s in j["scenarios"] + j.get("validation_scenarios", [])))' "$JOB")
+for scenario in $scenarios; do
   sim "$tmp/$scenario.json" --scenario "$scenario"
 done
 sim "$tmp/noisy_seed999.json" --scenario noisy --seed 999
