@@ -199,6 +199,33 @@ TEST(Diagnostics, TheDelayMarginAndTheMovesAreTheScoresOfThoseGainsAndPlants) {
   }
 }
 
+TEST(Diagnostics, AParameterAtTheEndOfWhatTheControllerAcceptsIsNotToldToWidenItsBound) {
+  // alpha (linear, accepted in [0.1, 1]) at 1; k_arm (log-scaled, any value > 0) near the
+  // upper end of its default box [0.01, 1000].
+  TuningProblem p = short_problem();
+  p.tuned = {"alpha", "k_arm"};
+  Evaluator ev(p, 1);
+  const Eigen::Vector2d x(1.0, 999.0);
+  const controllers::Params params = ev.params_for(x);
+  const auto tuning = ev.score(params, p.scenarios, 0, kFinalScoreBatch, nullptr);
+  const Diagnostics d = diagnose(ev, x, params, tuning, {}, {}, 0, kFinalScoreBatch);
+  ASSERT_EQ(d.parameters.size(), 2u);
+  EXPECT_TRUE(d.parameters[0].near_bound);
+  EXPECT_TRUE(d.parameters[0].at_admissible_limit);
+  EXPECT_TRUE(d.parameters[1].near_bound);
+  EXPECT_FALSE(d.parameters[1].at_admissible_limit);
+  EXPECT_TRUE(std::isnan(d.sensitivity[0].cost_up));  // alpha cannot move above 1
+  EXPECT_EQ(d.sensitivity[0].value_up, 1.0);
+  int seen = 0;
+  for (const auto& f : d.flags) {
+    if (f.code != "near_bound") continue;
+    ++seen;
+    const bool alpha = f.message.rfind("alpha", 0) == 0;
+    EXPECT_EQ(f.advice.find("widen the bound") == std::string::npos, alpha) << f.advice;
+  }
+  EXPECT_EQ(seen, 2);
+}
+
 TEST(Diagnostics, ALateDriveWarnsAboveItsRatioAndASensitiveParameterInforms) {
   Diagnostics d;
   d.tuning_cost = 0.4;

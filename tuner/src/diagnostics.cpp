@@ -94,15 +94,20 @@ void add_flags(Diagnostics* d) {
   for (const ParameterPosition& p : d->parameters) {
     if (!p.near_bound) continue;
     const bool upper = p.position >= 0.5;
+    const std::string limits =
+        "add what limits them in practice (saturation/reversal penalties, a scenario with noise, "
+        "a payload or late drives)";
     flag("warning", "near_bound",
          p.name + " = " + g3(p.value) + " is within " + pct(th.bound_margin) + " of its " +
              (upper ? "upper" : "lower") + " bound " + g3(upper ? p.upper : p.lower) +
-             (p.log_scale ? " (log scale)" : ""),
-         "the best gain may lie outside the box: widen the bound of " + p.name +
-             " (controller.parameters), or, if the objective keeps rewarding ever " +
-             (upper ? "larger" : "smaller") +
-             " values, add what limits them in practice (saturation/reversal penalties, a "
-             "scenario with noise or a payload)");
+             (p.log_scale ? " (log scale)" : "") +
+             (p.at_admissible_limit ? ", the end of the range the controller accepts" : ""),
+         p.at_admissible_limit
+             ? "the objective asks for " + p.name + " beyond what the controller accepts: " +
+                   limits + ", or fix " + p.name + " at that value and tune the others"
+             : "the best gain may lie outside the box: widen the bound of " + p.name +
+                   " (controller.parameters), or, if the objective keeps rewarding ever " +
+                   (upper ? "larger" : "smaller") + " values, " + limits);
   }
   if (std::isfinite(d->delay_margin_ratio) && d->delay_margin_ratio > th.delay_margin_ratio) {
     std::string where;  // the scenarios whose late-drive rollout stopped or cost the most
@@ -258,6 +263,15 @@ Diagnostics diagnose(Evaluator& ev, const Eigen::VectorXd& x, const controllers:
   Diagnostics d;
   d.thresholds = thresholds;
   d.parameters = parameter_positions(ev.bounds(), ev.tuned_names(), x, thresholds);
+  for (ParameterPosition& p : d.parameters) {
+    const int i = ev.controller().parameter_index(p.name);
+    if (i < 0 || !p.near_bound) continue;
+    const controllers::ParamInfo& info = ev.controller().parameters()[static_cast<size_t>(i)];
+    const bool upper = p.position >= 0.5;
+    // A log-scaled parameter accepts any positive value; a linear one its default range.
+    p.at_admissible_limit =
+        !info.log_scale && (upper ? p.upper >= info.upper : p.lower <= info.lower);
+  }
   if (pb.objective.normalise) d.reference_controller = pb.reference_controller_type;
   for (const ObjectiveTerm& t : pb.objective.terms) d.terms.emplace_back(t.metric, t.weight);
   for (const auto& [name, h] :
@@ -373,7 +387,8 @@ json Diagnostics::to_json() const {
                       {"upper", p.upper},
                       {"log_scale", p.log_scale},
                       {"position", p.position},
-                      {"near_bound", p.near_bound}});
+                      {"near_bound", p.near_bound},
+                      {"at_admissible_limit", p.at_admissible_limit}});
   json sens = json::array();
   for (const ParameterSensitivity& p : sensitivity)
     sens.push_back({{"name", p.name},

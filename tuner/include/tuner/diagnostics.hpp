@@ -103,6 +103,9 @@ struct ParameterPosition {
   bool log_scale = false;
   double position = 0.0;  ///< in [0, 1]: where the value sits in its (log) range
   bool near_bound = false;
+  /// The bound it is near is the end of what the controller accepts (a linear parameter's
+  /// range, ParamInfo::admissible): it cannot be widened.
+  bool at_admissible_limit = false;
 };
 
 /// One tuned parameter moved alone, the others at their tuned values (same draws as the final
