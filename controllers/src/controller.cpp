@@ -219,7 +219,11 @@ Controller::~Controller() = default;
 std::string ParamInfo::admissible_range() const {
   if (log_scale) return "(0, inf)";
   std::ostringstream o;
-  o << "[" << lower << ", " << upper << "]";
+  o << "[" << lower << ", ";
+  if (open_above)
+    o << "inf)";
+  else
+    o << upper << "]";
   return o.str();
 }
 

@@ -117,8 +117,12 @@ json controller_to_json(const ControllerSpec& c, bool tuning) {
   json params = json::object();
   for (const auto& p : c.parameters) {
     if (tuning) {
+      // A fixed value may lie outside the default box (a log-scaled gain accepts any value
+      // > 0): the box written for it includes the value, so the resolved job validates.
+      const double lo = p.tuned ? p.lower : std::min(p.lower, p.value);
+      const double hi = p.tuned ? p.upper : std::max(p.upper, p.value);
       params[p.name] = {
-          {"lower", p.lower}, {"upper", p.upper}, {"log_scale", p.log_scale}, {"value", p.value}};
+          {"lower", lo}, {"upper", hi}, {"log_scale", p.log_scale}, {"value", p.value}};
     } else {
       params[p.name] = p.value;
     }

@@ -564,20 +564,19 @@ ControllerCheck check_controller(const json* ctrl, const std::string& ptr,
                                  : info->log_scale;
       const double val =
           v.is_number() ? v.get<double>() : number(field(v, "value")).value_or(info->default_value);
-      const std::string admissible = " (" + type + " accepts " + info->name + " in " +
-                                     (info->log_scale ? std::string("(0, inf)")
-                                                      : "[" + number_text(info->lower) + ", " +
-                                                            number_text(info->upper) + "]") +
-                                     ")";
+      const std::string admissible =
+          " (" + type + " accepts " + info->name + " in " + info->admissible_range() + ")";
+      // The rule a value outside the admissible range breaks, named by the limit it crosses.
+      auto rule = [&](double x) {
+        if (info->log_scale) return std::string("must be finite and > 0");
+        return x < info->lower ? "must be >= " + number_text(info->lower)
+                               : "must be <= " + number_text(info->upper);
+      };
       bool bounds_ok = true;
       for (const auto& [key, bound] :
            {std::pair<const char*, double>{"lower", lo}, {"upper", hi}}) {
         if (!field(v, key) || info->admissible(bound)) continue;
-        const bool low = std::string(key) == "lower";
-        out->add(pp + "/" + key, (info->log_scale ? std::string("must be finite and > 0")
-                                  : low           ? "must be >= " + number_text(info->lower)
-                                                  : "must be <= " + number_text(info->upper)) +
-                                     admissible + ", got " + number_text(bound));
+        out->add(pp + "/" + key, rule(bound) + admissible + ", got " + number_text(bound));
         bounds_ok = false;
       }
       if (bounds_ok && !(lo < hi)) {
@@ -596,11 +595,7 @@ ControllerCheck check_controller(const json* ctrl, const std::string& ptr,
       }
       if (v.is_number()) {  // a fixed value: any the controller accepts
         if (!info->admissible(val))
-          out->add(pp, "must be " +
-                           (info->log_scale ? std::string("finite and > 0")
-                                            : "in [" + number_text(info->lower) + ", " +
-                                                  number_text(info->upper) + "]") +
-                           admissible + ", got " + number_text(val));
+          out->add(pp, rule(val) + admissible + ", got " + number_text(val));
       } else if (bounds_ok && (val < lo || val > hi)) {
         if (field(v, "value")) {
           out->add(pp + "/value", "must be in [" + number_text(lo) + ", " + number_text(hi) +

@@ -239,6 +239,35 @@ TEST(FosmcTest, RejectsInvalidParamsNamingTheField) {
   EXPECT_THROW(make_controller("lqr", m), std::invalid_argument);
 }
 
+TEST(FosmcTest, GainsAcceptAnyPositiveValueOrdersAndFractionsOnlyTheirRange) {
+  // The controllers' bounds are a default search box for gains: a log-scaled gain beyond it
+  // (k_arm 5000, box [0.01, 1000]) and a PID derivative gain beyond it (kd_arm 5000, box
+  // [0, 1000], open above) are valid; 0 for a log-scaled gain, a fractional order above 1 and
+  // a fuzzy range at 1 are not.
+  const plant::Model m(plant::default_description());
+  const auto fosmc = make_controller("fosmc", m);
+  const auto fuzzy = make_controller("fuzzy_pid", m);
+  std::string why;
+  Params p = fosmc->default_params();
+  set(*fosmc, p, "k_arm", 5000.0);
+  EXPECT_TRUE(fosmc->IsValid(p, &why)) << why;
+  set(*fosmc, p, "k_arm", 0.0);
+  EXPECT_FALSE(fosmc->IsValid(p, &why));
+  EXPECT_NE(why.find("(0, inf)"), std::string::npos) << why;
+  p = fosmc->default_params();
+  set(*fosmc, p, "alpha", 1.01);
+  EXPECT_FALSE(fosmc->IsValid(p, &why));
+  p = fuzzy->default_params();
+  set(*fuzzy, p, "kd_arm", 5000.0);
+  EXPECT_TRUE(fuzzy->IsValid(p, &why)) << why;
+  set(*fuzzy, p, "kd_arm", -1.0);
+  EXPECT_FALSE(fuzzy->IsValid(p, &why));
+  EXPECT_NE(why.find("[0, inf)"), std::string::npos) << why;
+  p = fuzzy->default_params();
+  set(*fuzzy, p, "fuzzy_kp_range", 1.0);
+  EXPECT_FALSE(fuzzy->IsValid(p, &why));
+}
+
 TEST(FosmcTest, RbfWeightsAdaptAndPreFittedWeightsAreUsed) {
   const plant::Model m(plant::fixed_arm_description());
   ControllerSettings cs;

@@ -260,10 +260,8 @@ int run_job(const RunOptions& given_options) {
       if (!d.is_object()) continue;
       const std::string who = c["optimizer"].get<std::string>() + " seed " +
                               std::to_string(c["seed"].get<std::uint64_t>());
-      if (d.value("pass", false) && d["flags"].empty()) {
+      if (d.value("pass", false))  // information lines may follow
         std::cout << "ok: " << who << ": the tuned gains pass every deployability check\n";
-        continue;
-      }
       for (const auto& f : d["flags"])
         std::cout << f["severity"].get<std::string>() << ": " << who << ": "
                   << f["message"].get<std::string>() << "; " << f["advice"].get<std::string>()

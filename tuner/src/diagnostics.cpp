@@ -110,17 +110,20 @@ void add_flags(Diagnostics* d) {
                    (upper ? "larger" : "smaller") + " values, " + limits);
   }
   if (std::isfinite(d->delay_margin_ratio) && d->delay_margin_ratio > th.delay_margin_ratio) {
-    std::string where;  // the scenarios whose late-drive rollout stopped or cost the most
+    std::string stopped, worst_name;  // the scenarios whose late rollout stopped; the worst ratio
     double worst = -1.0;
     for (const ScenarioDiagnostics& s : d->scenarios) {
-      if (s.held_out) continue;
+      if (s.held_out || std::isnan(s.late_drives_cost)) continue;  // own drives: not moved
       if (!s.late_drives_completed) {
-        where += (where.empty() ? "" : ", ") + s.scenario + " stopped early";
+        stopped += (stopped.empty() ? "" : ", ") + s.scenario + " stopped early";
       } else if (s.cost > 0.0 && s.late_drives_cost / s.cost > worst) {
         worst = s.late_drives_cost / s.cost;
-        if (where.find("stopped") == std::string::npos) where = s.scenario + " x" + g3(worst);
+        worst_name = s.scenario;
       }
     }
+    const std::string where = !stopped.empty()     ? stopped
+                              : worst_name.empty() ? ""
+                                                   : worst_name + " x" + g3(worst);
     flag("warning", "delay_margin",
          "with every drive one control period late the tuning cost is " + g3(d->late_drives_cost) +
              ", " + g3(d->delay_margin_ratio) + " times the tuned " + g3(d->tuning_cost) +
@@ -130,15 +133,19 @@ void add_flags(Diagnostics* d) {
          "whose drives are one period late (actuation.wheels.delay and actuation.joints.delay "
          "+ 1), or lower the upper bounds of the gains");
   }
-  for (const ParameterSensitivity& p : d->sensitivity) {
+  for (size_t i = 0; i < d->sensitivity.size(); ++i) {
+    const ParameterSensitivity& p = d->sensitivity[i];
     if (!(p.ratio > th.sensitivity_ratio)) continue;
     const bool up =  // the side that costs more (an unscored side never)
         std::isnan(p.cost_down) || (!std::isnan(p.cost_up) && p.cost_up > p.cost_down);
+    const double to = up ? p.value_up : p.value_down;
+    // The move actually made (clipped to a bound it may be smaller than the step).
+    const double from = i < d->parameters.size() ? d->parameters[i].value : to;
+    const double moved = from != 0.0 ? std::abs(to / from - 1.0) : th.sensitivity_step;
     flag("info", "sensitive",
-         p.name + " moved " + pct(th.sensitivity_step) + (up ? " up (to " : " down (to ") +
-             g3(up ? p.value_up : p.value_down) + ") multiplies the tuning cost by " + g3(p.ratio) +
-             " (" + g3(d->tuning_cost) + " -> " + g3(up ? p.cost_up : p.cost_down) + "; limit " +
-             g3(th.sensitivity_ratio) + ")",
+         p.name + " moved " + pct(moved) + (up ? " up (to " : " down (to ") + g3(to) +
+             ") multiplies the tuning cost by " + g3(p.ratio) + " (" + g3(d->tuning_cost) + " -> " +
+             g3(up ? p.cost_up : p.cost_down) + "; limit " + g3(th.sensitivity_ratio) + ")",
          "the gains work in a narrow range of " + p.name +
              ": keep its value exact on the target (gain files carry full precision), and "
              "check the delay margin; a structural parameter such as a fractional order changes "
@@ -293,8 +300,12 @@ Diagnostics diagnose(Evaluator& ev, const Eigen::VectorXd& x, const controllers:
   d.validation_cost = aggregate(validation);
   if (std::isfinite(d.validation_cost) && d.tuning_cost > 0.0)
     d.heldout_ratio = d.validation_cost / d.tuning_cost;
-  std::vector<ScenarioScore> late = ev.score_late_drives(tuned, 1, run, batch, &d.late_drives_cost);
-  if (std::isfinite(d.tuning_cost) && d.tuning_cost > 0.0)
+  // The delay margin; not measured (NaN) when every tuning scenario has drives of its own.
+  const bool any_moved = std::any_of(pb.scenarios.begin(), pb.scenarios.end(),
+                                     [](const Scenario& s) { return !s.own_drives; });
+  std::vector<ScenarioScore> late;
+  if (any_moved) late = ev.score_late_drives(tuned, 1, run, batch, &d.late_drives_cost);
+  if (any_moved && std::isfinite(d.tuning_cost) && d.tuning_cost > 0.0)
     d.delay_margin_ratio = d.late_drives_cost / d.tuning_cost;
   {  // each tuned parameter moved alone, every move scored in one parallel batch
     std::vector<controllers::Params> moved;

@@ -51,13 +51,18 @@ struct ParamInfo {
   double lower = 0.0;      ///< inclusive; the default search box
   double upper = 0.0;      ///< inclusive; the default search box
   bool log_scale = false;  ///< search in log space (gains spanning decades); requires lower > 0
+  /// A linear parameter without an upper limit of its own (a gain that may be 0): upper is
+  /// only the default search box's end.
+  bool open_above = false;
   /// The values the controller accepts (a job's bounds may widen the search box up to them): a
-  /// log-scaled parameter (a gain or a weight) takes any finite value > 0, a linear one (an
-  /// order, a fraction, a gain that may be 0) stays in [lower, upper].
+  /// log-scaled parameter (a gain or a weight) takes any finite value > 0, a linear one any in
+  /// [lower, upper] ([lower, inf) when open_above; orders and fractions are not).
   bool admissible(double v) const {
-    return std::isfinite(v) && (log_scale ? v > 0.0 : v >= lower && v <= upper);
+    if (!std::isfinite(v)) return false;
+    if (log_scale) return v > 0.0;
+    return v >= lower && (open_above || v <= upper);
   }
-  /// The admissible range as text: "(0, inf)" or "[lower, upper]" (%g).
+  /// The admissible range as text: "(0, inf)", "[lower, inf)" or "[lower, upper]" (%g).
   std::string admissible_range() const;
 };
 

@@ -150,7 +150,9 @@ struct Diagnostics {
   double tuning_cost = std::numeric_limits<double>::quiet_NaN();
   double validation_cost = std::numeric_limits<double>::quiet_NaN();
   double heldout_ratio = std::numeric_limits<double>::quiet_NaN();  ///< validation / tuning
-  /// The tuning cost with every drive one control period later, and its ratio to tuning_cost.
+  /// The tuning cost with every drive one control period later (scenarios with drives of their
+  /// own keep theirs), and its ratio to tuning_cost; NaN when every tuning scenario has drives
+  /// of its own (nothing to move: the margin is not measured).
   double late_drives_cost = std::numeric_limits<double>::quiet_NaN();
   double delay_margin_ratio = std::numeric_limits<double>::quiet_NaN();
   double default_tuning_cost = std::numeric_limits<double>::quiet_NaN();
