@@ -113,14 +113,19 @@ TEST(Diagnostics, ChannelFiguresOfASyntheticTrace) {
   EXPECT_DOUBLE_EQ(ch[0].peak_velocity_ratio, 0.0);
 }
 
+// A random search of 8 evaluations (seed 1, run 1) from the defaults: its final diagnostics.
+RunResult random_run(Evaluator& ev) {
+  OptimizerSpec s;
+  s.type = "random";
+  s.options = {{"batch", 4}};
+  return run_tuning(ev, s, 1, 1, 8);
+}
+
 TEST(Diagnostics, EveryRunCarriesThemAndTheDefaultsAreScoredWithTheFinalDraws) {
   TuningProblem p = short_problem();
   p.validation = p.scenarios;  // held out = tuning: the ratio is exactly 1
   Evaluator ev(p, 2);
-  OptimizerSpec s;
-  s.type = "random";
-  s.options = {{"batch", 4}};
-  const RunResult r = run_tuning(ev, s, 1, 1, 8);
+  const RunResult r = random_run(ev);
   ASSERT_TRUE(r.diagnostics.has_value());
   const Diagnostics& d = *r.diagnostics;
   EXPECT_EQ(d.heldout_ratio, 1.0);
@@ -156,10 +161,7 @@ TEST(Diagnostics, TheDelayMarginAndTheMovesAreTheScoresOfThoseGainsAndPlants) {
   for (Scenario& s : p.scenarios) s.actuation = plant::Actuation::typical();
   p.scenarios[1].own_drives = true;  // a margin case of the job's own: keeps its drives
   Evaluator ev(p, 2);
-  OptimizerSpec spec;
-  spec.type = "random";
-  spec.options = {{"batch", 4}};
-  const RunResult r = run_tuning(ev, spec, 1, 1, 8);
+  const RunResult r = random_run(ev);
   ASSERT_TRUE(r.diagnostics.has_value());
   const Diagnostics& d = *r.diagnostics;
 
