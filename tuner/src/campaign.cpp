@@ -324,8 +324,8 @@ RunResult run_tuning(Evaluator& ev, const OptimizerSpec& spec, std::uint64_t see
       res.validation = ev.score(res.best_params, pb.validation, run_index, final_batch,
                                 &res.validation_cost, &held);
     channels.insert(channels.end(), held.begin(), held.end());
-    res.diagnostics =
-        diagnose(ev, res.best_x, res.best_params, res.tuning, res.validation, channels, run_index, final_batch);
+    res.diagnostics = diagnose(ev, res.best_x, res.best_params, res.tuning, res.validation,
+                               channels, run_index, final_batch);
   }
   res.stats = run_stats;
   return res;
