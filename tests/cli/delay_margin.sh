@@ -51,8 +51,7 @@ assert own["late_drives_cost"] is None and own["delay_margin_ratio"] is None, ow
 assert not any(f["code"] == "delay_margin" for f in own["flags"])
 open(f"{tmp}/folder", "w").write(folder)
 PY
-# (Only the controller block is asserted: the resolved job records the absolute --out folder,
-# which a job file may not name.)
-"$TUNER" validate "$(cat "$tmp/folder")/job.resolved.json" > "$tmp/validate.txt" 2>&1 || true
-if grep -q "/controller" "$tmp/validate.txt"; then cat "$tmp/validate.txt"; exit 1; fi
+# The resolved job is a valid job file: the fixed k_x outside the default box, and the job's own
+# outputs.dir, not the absolute --out folder.
+"$TUNER" validate "$(cat "$tmp/folder")/job.resolved.json"
 echo "delay margin: ok"

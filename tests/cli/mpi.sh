@@ -9,7 +9,7 @@
 # "Identical" (same_results below): result.json compared as parsed JSON, exactly (numbers are
 # written in shortest round-trip form, so equal text = equal bits), after removing only
 #   provenance.{host, threads, processes, started_utc, finished_utc, command},
-#   job_resolved.{outputs.dir, threads} (the --out folder and --threads, which the runs vary),
+#   job_resolved.threads (--threads, which the runs vary),
 #   runs[*].summary.{wall_time_s, threads_requested, threads_used};
 # history.csv byte for byte; gains.json exactly, without provenance.{run_folder,
 # finished_utc, host, command}.
@@ -45,7 +45,6 @@ def result(folder):
     r = json.load(open(folder + "/result.json"))
     for k in ("host", "threads", "processes", "started_utc", "finished_utc", "command"):
         r["provenance"].pop(k)
-    r["job_resolved"]["outputs"].pop("dir")
     r["job_resolved"].pop("threads")
     for run in r["runs"]:
         for k in ("wall_time_s", "threads_requested", "threads_used"):

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Whole-program tests of `tuner run`: every example job runs with a reduced budget and writes
-# its run folder; the same job and seed give identical results whatever the thread count; a
-# run stopped by Ctrl-C resumes and finishes identical to an uninterrupted one; a bad job
-# exits 2 and writes nothing.
+# its run folder, whose job.resolved.json validates; the same job and seed give identical
+# results whatever the thread count; a run stopped by Ctrl-C resumes and finishes identical to
+# an uninterrupted one; a bad job exits 2 and writes nothing.
 set -euo pipefail
 TUNER=$1
 SRC=$2
@@ -21,6 +21,8 @@ for job in quickstart sensor-noise robustness optimizer-comparison; do
     test -s "$folder/$f" || { echo "missing $f for $job"; exit 1; }
   done
   head -n 1 "$folder/history.csv" | grep -qx 'optimizer,seed,evaluations,best_cost'
+  # The resolved job is a job file that runs again (--out, absolute here, is not recorded).
+  "$TUNER" validate "$folder/job.resolved.json" > /dev/null
 done
 
 # Export and compare read the run folder back.

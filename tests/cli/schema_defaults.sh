@@ -34,8 +34,8 @@ def walk(node, value, path, skip=()):
             continue
         compact = isinstance(sub_r.get("default"), list) and any(
             isinstance(x, dict) for x in sub_r["default"])  # e.g. scenarios: resolved expands it
-        # --budget 1 keeps this test short; --out moves the run folder.
-        overridden = f"{path}/{key}" in ("/budget/evaluations", "/outputs/dir")
+        # --budget 1 keeps this test short (--out moves the run folder but is not resolved).
+        overridden = f"{path}/{key}" == "/budget/evaluations"
         if "default" in sub_r and not compact and not overridden:
             want, got = sub_r["default"], value[key]
             # A switch that is also an object of options (settings.rbf: false, resolved as

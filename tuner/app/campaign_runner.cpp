@@ -78,6 +78,7 @@ PreparedJob prepare_job(const json& given_as_read, const std::string& file, cons
   if (o.seed) p.job.seeds = {*o.seed};
   if (o.threads) p.job.threads = *o.threads;
   if (o.budget) p.job.budget.evaluations = *o.budget;
+  const std::string job_dir = p.job.outputs.dir;
   if (!o.out_dir.empty()) p.job.outputs.dir = o.out_dir;
   if (o.max_memory_mib)
     p.job.limits.memory_mib = std::min(p.job.limits.memory_mib, *o.max_memory_mib);
@@ -85,7 +86,12 @@ PreparedJob prepare_job(const json& given_as_read, const std::string& file, cons
     p.job.limits.plant_steps = std::min(p.job.limits.plant_steps, *o.max_plant_steps);
   p.problem = problem_from_job(p.job, file);
   preflight(p, file);
-  p.resolved = jobs::resolved_json(p.job);
+  // --out chooses where this run is written, not where a run of job.resolved.json would be:
+  // the resolved job keeps the job's own outputs.dir, so that it stays a valid job file (a
+  // job names a relative folder; --out may be absolute).
+  jobs::JobSpec as_resolved = p.job;
+  as_resolved.outputs.dir = job_dir;
+  p.resolved = jobs::resolved_json(as_resolved);
   // The hash identifies what determines the numbers: thread count and output folder do not.
   jobs::JobSpec hashed = p.job;
   hashed.threads = 0;

@@ -43,7 +43,7 @@ struct JobOverrides {
 struct PreparedJob {
   nlohmann::json given;     ///< the job as submitted
   jobs::JobSpec job;        ///< overrides applied
-  nlohmann::json resolved;  ///< jobs::resolved_json(job)
+  nlohmann::json resolved;  ///< jobs::resolved_json(job) with the job's own outputs.dir (not --out)
   std::string hash;         ///< jobs::job_hash of the job without threads and outputs.dir
   tuner::TuningProblem problem;
   ResourceEstimate resources;  ///< estimate_resources() of the job, checked against its limits
