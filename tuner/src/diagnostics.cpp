@@ -129,11 +129,11 @@ void add_flags(Diagnostics* d) {
              ", " + g3(d->delay_margin_ratio) + " times the tuned " + g3(d->tuning_cost) +
              " (limit " + g3(th.delay_margin_ratio) + "; " + where + ")",
          "the gains sit at the loop's stability limit, which a slower bus cycle, a busy "
-         "controller or a slower drive crosses: tune with a margin by adding a copy of the "
+         "controller or a slower drive crosses: tune with a margin by adding a copy of each "
          "scenario named, with its drives one period late (actuation.wheels.delay and "
          "actuation.joints.delay + 1), as a tuning scenario (gains tuned with one late plant "
-         "lose the margin on the plants the tuning does not delay), or lower the upper bounds "
-         "of the gains");
+         "can lose the margin on the plants the tuning does not delay), or lower the upper "
+         "bounds of the gains");
   }
   for (size_t i = 0; i < d->sensitivity.size(); ++i) {
     const ParameterSensitivity& p = d->sensitivity[i];
