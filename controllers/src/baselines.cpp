@@ -123,16 +123,16 @@ PidController::PidController(const plant::Model& nominal, const ControllerSettin
     idx_kp_wheel_ =
         add_parameter({"kp_wheel", "N m/rad", "proportional gain, wheels", 20.0, 0.01, 1e4, true});
     idx_ki_wheel_ = add_parameter(
-        {"ki_wheel", "N m/(rad s)", "integral gain, wheels", 5.0, 0.0, 1e4, false, true});
+        {"ki_wheel", "N m/(rad s)", "integral gain, wheels", 5.0, 0.01, 1e4, true, true});
     idx_kd_wheel_ = add_parameter(
-        {"kd_wheel", "N m s/rad", "derivative gain, wheels", 2.0, 0.0, 1e3, false, true});
+        {"kd_wheel", "N m s/rad", "derivative gain, wheels", 2.0, 0.001, 1e3, true, true});
   }
   idx_kp_arm_ =
       add_parameter({"kp_arm", "N m/rad", "proportional gain, arm", 60.0, 0.01, 1e4, true});
   idx_ki_arm_ =
-      add_parameter({"ki_arm", "N m/(rad s)", "integral gain, arm", 30.0, 0.0, 1e4, false, true});
+      add_parameter({"ki_arm", "N m/(rad s)", "integral gain, arm", 30.0, 0.01, 1e4, true, true});
   idx_kd_arm_ =
-      add_parameter({"kd_arm", "N m s/rad", "derivative gain, arm", 2.0, 0.0, 1e3, false, true});
+      add_parameter({"kd_arm", "N m s/rad", "derivative gain, arm", 2.0, 0.001, 1e3, true, true});
   idx_ilimit_ = add_parameter(
       {"integral_limit", "rad s", "anti-windup clamp of |integral of e|", 0.5, 1e-4, 100.0, true});
   if (fuzzy_) {

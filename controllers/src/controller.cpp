@@ -217,13 +217,9 @@ Controller::Controller(std::string type, const plant::Model& nominal,
 Controller::~Controller() = default;
 
 std::string ParamInfo::admissible_range() const {
-  if (log_scale) return "(0, inf)";
+  if (log_scale) return zero_allowed ? "[0, inf)" : "(0, inf)";
   std::ostringstream o;
-  o << "[" << lower << ", ";
-  if (open_above)
-    o << "inf)";
-  else
-    o << upper << "]";
+  o << "[" << lower << ", " << upper << "]";
   return o.str();
 }
 
@@ -235,7 +231,7 @@ int Controller::add_parameter(ParamInfo info) {
 void Controller::add_kanayama_parameters() {
   if (nominal_.fixed_base()) return;
   const KanayamaGains d;
-  idx_kx_ = add_parameter({"k_x", "1/s", "Kanayama along-track gain", d.k_x, 0.1, 50.0, true});
+  idx_kx_ = add_parameter({"k_x", "1/s", "Kanayama along-track gain", d.k_x, 0.1, 500.0, true});
   idx_ky_ = add_parameter({"k_y", "1/m^2", "Kanayama lateral gain", d.k_y, 0.1, 1000.0, true});
   idx_kth_ = add_parameter({"k_th", "1/m", "Kanayama heading gain", d.k_th, 0.1, 200.0, true});
 }

@@ -118,6 +118,38 @@ TEST(BaselinesTest, PidIntegratorIsClampedByAntiWindup) {
   for (int i = 0; i < m.nv(); ++i) EXPECT_LE(std::abs(ps.integral(i)), limit);
 }
 
+TEST(BaselinesTest, PidIntegralAndDerivativeGainsAreLogScaledAndAcceptZero) {
+  // Searched in log space over decades, accepted as exactly 0 (the term off): a PD with
+  // ki_arm = 0 holds a constant torque on a held error, the PID's grows with the integral.
+  const plant::Model m(plant::fixed_arm_description());
+  for (const char* type : {"pid", "fuzzy_pid"}) {
+    const auto c = make_controller(type, m);
+    for (const char* name : {"ki_arm", "kd_arm"}) {
+      const ParamInfo& info = c->parameters()[static_cast<size_t>(c->parameter_index(name))];
+      EXPECT_TRUE(info.log_scale) << type << " " << name;
+      EXPECT_GT(info.lower, 0.0) << type << " " << name;
+      EXPECT_TRUE(info.admissible(0.0)) << type << " " << name;
+      EXPECT_FALSE(info.admissible(-1e-9)) << type << " " << name;
+      EXPECT_EQ(info.admissible_range(), "[0, inf)") << type << " " << name;
+    }
+    const ParamInfo& kp = c->parameters()[static_cast<size_t>(c->parameter_index("kp_arm"))];
+    EXPECT_FALSE(kp.admissible(0.0)) << type;
+  }
+  const auto c = make_controller("pid", m);
+  auto torque_after = [&](double ki, int steps) {
+    Params p = c->default_params();
+    p.values[static_cast<size_t>(c->parameter_index("ki_arm"))] = ki;
+    auto st = c->make_state(p);
+    ControlInput in = ControlInput::zeros(m);
+    in.q_ref = plant::VecV::Constant(m.nv(), 0.01);
+    plant::VecV tau;
+    for (int k = 0; k < steps; ++k) c->compute(*st, in, tau);
+    return tau;
+  };
+  EXPECT_EQ((torque_after(0.0, 1000) - torque_after(0.0, 2)).cwiseAbs().maxCoeff(), kExact);
+  EXPECT_GT((torque_after(30.0, 1000) - torque_after(30.0, 2)).cwiseAbs().minCoeff(), 0.0);
+}
+
 TEST(BaselinesTest, NoneAndConstantCommandFixedTorques) {
   const plant::Model m(plant::default_description());
   ControllerSettings cs;

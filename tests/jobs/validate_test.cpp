@@ -65,6 +65,32 @@ TEST(JobValidate, ALogScaledGainsBoxWidensToAnyPositiveBoundALinearOneStaysInIts
   EXPECT_EQ(jobs::validate(fixed_alpha).size(), 1u);
 }
 
+TEST(JobValidate, APidIntegralOrDerivativeGainIsSearchedInLogSpaceAndMayBeFixedAtZero) {
+  // ki_arm and kd_arm: log-scaled boxes from a positive lower bound; 0 only as a fixed value
+  // (the term switched off), never as the lower end of a log-scaled box.
+  const json pd = {{"controller", {{"type", "pid"}, {"parameters", {{"ki_arm", 0.0}}}}}};
+  EXPECT_TRUE(jobs::validate(pd).empty()) << dump(jobs::validate(pd));
+  const json negative = {{"controller", {{"type", "pid"}, {"parameters", {{"kd_arm", -1.0}}}}}};
+  auto issues = jobs::validate(negative);
+  ASSERT_EQ(issues.size(), 1u) << dump(issues);
+  EXPECT_EQ(issues[0].pointer, "/controller/parameters/kd_arm");
+  EXPECT_NE(issues[0].message.find("must be finite and >= 0"), std::string::npos)
+      << issues[0].message;
+  EXPECT_NE(issues[0].message.find("[0, inf)"), std::string::npos) << issues[0].message;
+  const json box_from_zero = {
+      {"controller", {{"type", "pid"}, {"parameters", {{"ki_arm", {{"lower", 0.0}}}}}}}};
+  issues = jobs::validate(box_from_zero);
+  ASSERT_EQ(issues.size(), 1u) << dump(issues);
+  EXPECT_EQ(issues[0].pointer, "/controller/parameters/ki_arm/lower");
+  EXPECT_NE(issues[0].message.find("fix it at 0 with a plain number"), std::string::npos)
+      << issues[0].message;
+  const json linear_from_zero = {
+      {"controller",
+       {{"type", "pid"},
+        {"parameters", {{"ki_arm", {{"lower", 0.0}, {"upper", 50.0}, {"log_scale", false}}}}}}}};
+  EXPECT_TRUE(jobs::validate(linear_from_zero).empty()) << dump(jobs::validate(linear_from_zero));
+}
+
 TEST(JobValidate, ASchemaKeyIsAcceptedAndAnExperimentFileIsNamedAsSuch) {
   EXPECT_TRUE(jobs::validate(json{{"$schema", "./job.schema.json"}, {"name", "x"}}).empty());
   const auto issues = jobs::validate(

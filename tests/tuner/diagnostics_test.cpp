@@ -228,6 +228,34 @@ TEST(Diagnostics, AParameterAtTheEndOfWhatTheControllerAcceptsIsNotToldToWidenIt
   EXPECT_EQ(seen, 2);
 }
 
+TEST(Diagnostics, AGainThatMayBeZeroAtTheBottomOfItsBoxIsToldHowToSwitchItsTermOff) {
+  // PID kd_arm (log-scaled, 0 accepted) at the lower end of its default box [0.001, 1000];
+  // kp_arm (log-scaled, 0 not accepted) at the lower end of [0.01, 1e4].
+  TuningProblem p = short_problem();
+  p.controller_type = "pid";
+  p.tuned = {"kd_arm", "kp_arm"};
+  Evaluator ev(p, 1);
+  const Eigen::Vector2d x(0.001, 0.01);
+  const controllers::Params params = ev.params_for(x);
+  const auto tuning = ev.score(params, p.scenarios, 0, kFinalScoreBatch, nullptr);
+  const Diagnostics d = diagnose(ev, x, params, tuning, {}, {}, 0, kFinalScoreBatch);
+  ASSERT_EQ(d.parameters.size(), 2u);
+  EXPECT_TRUE(d.parameters[0].near_bound);
+  EXPECT_TRUE(d.parameters[0].zero_allowed);
+  EXPECT_FALSE(d.parameters[0].at_admissible_limit);
+  EXPECT_TRUE(d.parameters[1].near_bound);
+  EXPECT_FALSE(d.parameters[1].zero_allowed);
+  int seen = 0;
+  for (const auto& f : d.flags) {
+    if (f.code != "near_bound") continue;
+    ++seen;
+    const bool kd = f.message.rfind("kd_arm", 0) == 0;
+    EXPECT_EQ(f.advice.find("fix kd_arm at 0") != std::string::npos, kd) << f.advice;
+    EXPECT_EQ(f.advice.find("widen the bound of kp_arm") != std::string::npos, !kd) << f.advice;
+  }
+  EXPECT_EQ(seen, 2);
+}
+
 TEST(Diagnostics, ALateDriveWarnsAboveItsRatioAndASensitiveParameterInforms) {
   Diagnostics d;
   d.tuning_cost = 0.4;

@@ -105,6 +105,10 @@ void add_flags(Diagnostics* d) {
          p.at_admissible_limit
              ? "the objective asks for " + p.name + " beyond what the controller accepts: " +
                    limits + ", or fix " + p.name + " at that value and tune the others"
+         : !upper && p.zero_allowed
+             ? "the objective wants little or none of this term: fix " + p.name +
+                   " at 0 (a plain number in controller.parameters) and tune the others, or "
+                   "widen its lower bound"
              : "the best gain may lie outside the box: widen the bound of " + p.name +
                    " (controller.parameters), or, if the objective keeps rewarding ever " +
                    (upper ? "larger" : "smaller") + " values, " + limits);
@@ -277,6 +281,7 @@ Diagnostics diagnose(Evaluator& ev, const Eigen::VectorXd& x, const controllers:
     if (i < 0 || !p.near_bound) continue;
     const controllers::ParamInfo& info = ev.controller().parameters()[static_cast<size_t>(i)];
     const bool upper = p.position >= 0.5;
+    p.zero_allowed = info.zero_allowed;
     // A log-scaled parameter accepts any positive value; a linear one its default range.
     p.at_admissible_limit =
         !info.log_scale && (upper ? p.upper >= info.upper : p.lower <= info.lower);

@@ -51,18 +51,18 @@ struct ParamInfo {
   double lower = 0.0;      ///< inclusive; the default search box
   double upper = 0.0;      ///< inclusive; the default search box
   bool log_scale = false;  ///< search in log space (gains spanning decades); requires lower > 0
-  /// A linear parameter without an upper limit of its own (a gain that may be 0): upper is
-  /// only the default search box's end.
-  bool open_above = false;
+  /// A log-scaled gain that may also be 0, its term switched off (a PID's integral or
+  /// derivative gain): searched in log space from lower > 0, accepted as a fixed value of 0.
+  bool zero_allowed = false;
   /// The values the controller accepts (a job's bounds may widen the search box up to them): a
-  /// log-scaled parameter (a gain or a weight) takes any finite value > 0, a linear one any in
-  /// [lower, upper] ([lower, inf) when open_above; orders and fractions are not).
+  /// log-scaled parameter (a gain or a weight) takes any finite value > 0 (>= 0 when
+  /// zero_allowed), a linear one any in [lower, upper] (orders and fractions).
   bool admissible(double v) const {
     if (!std::isfinite(v)) return false;
-    if (log_scale) return v > 0.0;
-    return v >= lower && (open_above || v <= upper);
+    if (log_scale) return v > 0.0 || (zero_allowed && v == 0.0);
+    return v >= lower && v <= upper;
   }
-  /// The admissible range as text: "(0, inf)", "[lower, inf)" or "[lower, upper]" (%g).
+  /// The admissible range as text: "(0, inf)", "[0, inf)" or "[lower, upper]" (%g).
   std::string admissible_range() const;
 };
 

@@ -106,6 +106,9 @@ struct ParameterPosition {
   /// The bound it is near is the end of what the controller accepts (a linear parameter's
   /// range, ParamInfo::admissible): it cannot be widened.
   bool at_admissible_limit = false;
+  /// The controller also accepts 0 for it (ParamInfo::zero_allowed: a term that can be switched
+  /// off), so a value at the lower end is told how to switch the term off.
+  bool zero_allowed = false;
 };
 
 /// One tuned parameter moved alone, the others at their tuned values (same draws as the final
