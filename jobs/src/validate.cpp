@@ -569,7 +569,8 @@ ControllerCheck check_controller(const json* ctrl, const std::string& ptr,
       // The rule a value outside the admissible range breaks, named by the limit it crosses.
       auto rule = [&](double x) {
         if (info->log_scale)
-          return std::string(info->zero_allowed ? "must be finite and >= 0" : "must be finite and > 0");
+          return std::string(info->zero_allowed ? "must be finite and >= 0"
+                                                : "must be finite and > 0");
         return x < info->lower ? "must be >= " + number_text(info->lower)
                                : "must be <= " + number_text(info->upper);
       };
@@ -593,9 +594,9 @@ ControllerCheck check_controller(const json* ctrl, const std::string& ptr,
       if (bounds_ok && log_scale && !(lo > 0)) {
         out->add(pp + (field(v, "lower") ? "/lower" : "/log_scale"),
                  "log_scale needs lower > 0, got lower " + number_text(lo) +
-                     (info->zero_allowed ? " (to switch " + info->name +
-                                               " off, fix it at 0 with a plain number)"
-                                         : ""));
+                     (info->zero_allowed
+                          ? " (to switch " + info->name + " off, fix it at 0 with a plain number)"
+                          : ""));
       }
       if (v.is_number()) {  // a fixed value: any the controller accepts
         if (!info->admissible(val))

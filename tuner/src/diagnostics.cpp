@@ -102,9 +102,9 @@ void add_flags(Diagnostics* d) {
              (upper ? "upper" : "lower") + " bound " + g3(upper ? p.upper : p.lower) +
              (p.log_scale ? " (log scale)" : "") +
              (p.at_admissible_limit ? ", the end of the range the controller accepts" : ""),
-         p.at_admissible_limit
-             ? "the objective asks for " + p.name + " beyond what the controller accepts: " +
-                   limits + ", or fix " + p.name + " at that value and tune the others"
+         p.at_admissible_limit ? "the objective asks for " + p.name +
+                                     " beyond what the controller accepts: " + limits +
+                                     ", or fix " + p.name + " at that value and tune the others"
          : !upper && p.zero_allowed
              ? "the objective wants little or none of this term: fix " + p.name +
                    " at 0 (a plain number in controller.parameters) and tune the others, or "
