@@ -118,11 +118,12 @@ json controller_to_json(const ControllerSpec& c, bool tuning) {
   for (const auto& p : c.parameters) {
     if (tuning) {
       // A fixed value may lie outside the default box (a log-scaled gain accepts any value
-      // > 0): the box written for it includes the value, so the resolved job validates.
+      // > 0, a PID's integral or derivative gain also 0): the box written for it includes the
+      // value, linear when it starts at 0, so the resolved job validates.
       const double lo = p.tuned ? p.lower : std::min(p.lower, p.value);
       const double hi = p.tuned ? p.upper : std::max(p.upper, p.value);
       params[p.name] = {
-          {"lower", lo}, {"upper", hi}, {"log_scale", p.log_scale}, {"value", p.value}};
+          {"lower", lo}, {"upper", hi}, {"log_scale", p.log_scale && lo > 0.0}, {"value", p.value}};
     } else {
       params[p.name] = p.value;
     }

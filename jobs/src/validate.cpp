@@ -603,8 +603,12 @@ ControllerCheck check_controller(const json* ctrl, const std::string& ptr,
           out->add(pp, rule(val) + admissible + ", got " + number_text(val));
       } else if (bounds_ok && (val < lo || val > hi)) {
         if (field(v, "value")) {
-          out->add(pp + "/value", "must be in [" + number_text(lo) + ", " + number_text(hi) +
-                                      "], got " + number_text(val));
+          out->add(pp + "/value",
+                   "must be in [" + number_text(lo) + ", " + number_text(hi) + "], got " +
+                       number_text(val) +
+                       (info->zero_allowed && val == 0.0
+                            ? " (to switch " + info->name + " off, fix it at 0 with a plain number)"
+                            : ""));
         } else {
           out->add(pp, "the default value " + number_text(val) + " lies outside [" +
                            number_text(lo) + ", " + number_text(hi) +

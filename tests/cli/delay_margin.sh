@@ -5,7 +5,7 @@
 #    job's nominal scenario moved one period late is the same rollout as a scenario whose drives
 #    are one period late by construction: equal costs, exactly;
 #  - a job whose every tuning scenario has drives of its own has no margin to measure (null);
-#  - a fixed log-scaled gain outside its default box (k_x 120, box [0.1, 50]) runs, and the run
+#  - a fixed log-scaled gain outside its default box (k_y 0.05, box [0.1, 1000]) runs, and the run
 #    folder's job.resolved.json states it in a way the validator accepts.
 set -euo pipefail
 TUNER=$1
@@ -18,7 +18,7 @@ j = json.load(open(sys.argv[1]))
 j.pop("validation_scenarios", None)
 j["simulation"]["duration"] = 1.0
 j["objective"]["normalise"] = "none"
-j["controller"]["parameters"] = {"k_x": 120.0}
+j["controller"]["parameters"] = {"k_y": 0.05}
 late = {"wheels": {"delay": 2}, "joints": {"delay": 2}}
 j["scenarios"] = [
     {"name": "nominal"},
@@ -51,7 +51,7 @@ assert own["late_drives_cost"] is None and own["delay_margin_ratio"] is None, ow
 assert not any(f["code"] == "delay_margin" for f in own["flags"])
 open(f"{tmp}/folder", "w").write(folder)
 PY
-# The resolved job is a valid job file: the fixed k_x outside the default box, and the job's own
+# The resolved job is a valid job file: the fixed k_y outside the default box, and the job's own
 # outputs.dir, not the absolute --out folder.
 "$TUNER" validate "$(cat "$tmp/folder")/job.resolved.json"
 echo "delay margin: ok"

@@ -242,8 +242,8 @@ TEST(FosmcTest, RejectsInvalidParamsNamingTheField) {
 TEST(FosmcTest, GainsAcceptAnyPositiveValueOrdersAndFractionsOnlyTheirRange) {
   // The controllers' bounds are a default search box for gains: a log-scaled gain beyond it
   // (k_arm 5000, box [0.01, 1000]) and a PID derivative gain beyond it (kd_arm 5000, box
-  // [0, 1000], open above) are valid; 0 for a log-scaled gain, a fractional order above 1 and
-  // a fuzzy range at 1 are not.
+  // [0.001, 1000], log scale, 0 accepted) are valid; 0 for a log-scaled gain, a fractional
+  // order above 1 and a fuzzy range at 1 are not.
   const plant::Model m(plant::default_description());
   const auto fosmc = make_controller("fosmc", m);
   const auto fuzzy = make_controller("fuzzy_pid", m);

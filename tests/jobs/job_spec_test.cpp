@@ -131,6 +131,15 @@ TEST(JobSpec, ResolvedJobOfAControllerWithoutParametersValidates) {
     EXPECT_TRUE(spec.controller.parameters.empty()) << type;
     EXPECT_TRUE(jobs::validate(jobs::resolved_json(spec)).empty()) << type;
   }
+  // A PID's integral gain fixed at 0 (a PD) is written out as a job that validates.
+  const jobs::JobSpec pd =
+      jobs::parse(json{{"controller", {{"type", "pid"}, {"parameters", {{"ki_arm", 0.0}}}}}});
+  const json pd_resolved = jobs::resolved_json(pd);
+  const auto pd_issues = jobs::validate(pd_resolved);
+  for (const auto& i : pd_issues) ADD_FAILURE() << i.pointer << ": " << i.message;
+  EXPECT_EQ(pd_resolved["controller"]["parameters"]["ki_arm"]["value"], 0.0);
+  EXPECT_EQ(jobs::job_hash(jobs::parse(pd_resolved)),
+            jobs::job_hash(jobs::parse(jobs::resolved_json(jobs::parse(pd_resolved)))));
   // A control period above the default duration is reported, not written out as invalid.
   EXPECT_FALSE(
       jobs::validate(json{{"simulation", {{"dt", 0.002}, {"control_period", 5.0}}}}).empty());

@@ -53,7 +53,7 @@ TEST(JobValidate, ALogScaledGainsBoxWidensToAnyPositiveBoundALinearOneStaysInIts
   const json wide = {
       {"controller",
        {{"parameters",
-         {{"k_arm", {{"lower", 1e-4}, {"upper", 1e5}, {"value", 5e4}}}, {"k_x", 120.0}}}}}};
+         {{"k_arm", {{"lower", 1e-4}, {"upper", 1e5}, {"value", 5e4}}}, {"k_x", 1200.0}}}}}};
   EXPECT_TRUE(jobs::validate(wide).empty()) << dump(jobs::validate(wide));
   const json zero = {{"controller", {{"parameters", {{"k_arm", {{"lower", 0.0}}}}}}}};
   const auto issues = jobs::validate(zero);
@@ -82,6 +82,13 @@ TEST(JobValidate, APidIntegralOrDerivativeGainIsSearchedInLogSpaceAndMayBeFixedA
   issues = jobs::validate(box_from_zero);
   ASSERT_EQ(issues.size(), 1u) << dump(issues);
   EXPECT_EQ(issues[0].pointer, "/controller/parameters/ki_arm/lower");
+  EXPECT_NE(issues[0].message.find("fix it at 0 with a plain number"), std::string::npos)
+      << issues[0].message;
+  const json object_zero = {
+      {"controller", {{"type", "pid"}, {"parameters", {{"kd_arm", {{"value", 0.0}}}}}}}};
+  issues = jobs::validate(object_zero);
+  ASSERT_EQ(issues.size(), 1u) << dump(issues);
+  EXPECT_EQ(issues[0].pointer, "/controller/parameters/kd_arm/value");
   EXPECT_NE(issues[0].message.find("fix it at 0 with a plain number"), std::string::npos)
       << issues[0].message;
   const json linear_from_zero = {

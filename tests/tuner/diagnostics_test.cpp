@@ -254,6 +254,17 @@ TEST(Diagnostics, AGainThatMayBeZeroAtTheBottomOfItsBoxIsToldHowToSwitchItsTermO
     EXPECT_EQ(f.advice.find("widen the bound of kp_arm") != std::string::npos, !kd) << f.advice;
   }
   EXPECT_EQ(seen, 2);
+  // Searched linearly from 0 (the job's override), kd_arm at 0 is at the end of what the
+  // controller accepts: not told to widen its lower bound.
+  p.bounds = {{"kd_arm", 0.0, 1000.0, false}};
+  Evaluator linear(p, 1);
+  const Eigen::Vector2d x0(0.0, 0.01);
+  const controllers::Params params0 = linear.params_for(x0);
+  const auto tuning0 = linear.score(params0, p.scenarios, 0, kFinalScoreBatch, nullptr);
+  const Diagnostics d0 = diagnose(linear, x0, params0, tuning0, {}, {}, 0, kFinalScoreBatch);
+  EXPECT_TRUE(d0.parameters[0].near_bound);
+  EXPECT_TRUE(d0.parameters[0].at_admissible_limit);
+  EXPECT_FALSE(d0.parameters[1].at_admissible_limit);
 }
 
 TEST(Diagnostics, ALateDriveWarnsAboveItsRatioAndASensitiveParameterInforms) {

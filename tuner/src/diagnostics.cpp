@@ -282,9 +282,11 @@ Diagnostics diagnose(Evaluator& ev, const Eigen::VectorXd& x, const controllers:
     const controllers::ParamInfo& info = ev.controller().parameters()[static_cast<size_t>(i)];
     const bool upper = p.position >= 0.5;
     p.zero_allowed = info.zero_allowed;
-    // A log-scaled parameter accepts any positive value; a linear one its default range.
-    p.at_admissible_limit =
-        !info.log_scale && (upper ? p.upper >= info.upper : p.lower <= info.lower);
+    // A log-scaled parameter accepts any positive value (a zero-allowed gain also 0, the end
+    // of what a box searched linearly from 0 can reach); a linear one its default range.
+    p.at_admissible_limit = info.log_scale
+                                ? !upper && info.zero_allowed && p.lower <= 0.0
+                                : (upper ? p.upper >= info.upper : p.lower <= info.lower);
   }
   if (pb.objective.normalise) d.reference_controller = pb.reference_controller_type;
   for (const ObjectiveTerm& t : pb.objective.terms) d.terms.emplace_back(t.metric, t.weight);
