@@ -41,6 +41,16 @@ std::string dump(const std::vector<jobs::JobIssue>& issues) {
   return s;
 }
 
+/// The job has exactly one issue, at `pointer`, whose message contains every one of `texts`.
+void expect_one_issue(const json& job, const std::string& pointer,
+                      std::initializer_list<const char*> texts) {
+  const auto issues = jobs::validate(job);
+  ASSERT_EQ(issues.size(), 1u) << dump(issues);
+  EXPECT_EQ(issues[0].pointer, pointer);
+  for (const char* t : texts)
+    EXPECT_NE(issues[0].message.find(t), std::string::npos) << issues[0].message;
+}
+
 }  // namespace
 
 TEST(JobValidate, EmptyJobIsValid) {
@@ -56,11 +66,7 @@ TEST(JobValidate, ALogScaledGainsBoxWidensToAnyPositiveBoundALinearOneStaysInIts
          {{"k_arm", {{"lower", 1e-4}, {"upper", 1e5}, {"value", 5e4}}}, {"k_x", 1200.0}}}}}};
   EXPECT_TRUE(jobs::validate(wide).empty()) << dump(jobs::validate(wide));
   const json zero = {{"controller", {{"parameters", {{"k_arm", {{"lower", 0.0}}}}}}}};
-  const auto issues = jobs::validate(zero);
-  ASSERT_EQ(issues.size(), 1u) << dump(issues);
-  EXPECT_EQ(issues[0].pointer, "/controller/parameters/k_arm/lower");
-  EXPECT_NE(issues[0].message.find("must be finite and > 0"), std::string::npos)
-      << issues[0].message;
+  expect_one_issue(zero, "/controller/parameters/k_arm/lower", {"must be finite and > 0"});
   const json fixed_alpha = {{"controller", {{"parameters", {{"alpha", 1.2}}}}}};
   EXPECT_EQ(jobs::validate(fixed_alpha).size(), 1u);
 }
@@ -71,26 +77,16 @@ TEST(JobValidate, APidIntegralOrDerivativeGainIsSearchedInLogSpaceAndMayBeFixedA
   const json pd = {{"controller", {{"type", "pid"}, {"parameters", {{"ki_arm", 0.0}}}}}};
   EXPECT_TRUE(jobs::validate(pd).empty()) << dump(jobs::validate(pd));
   const json negative = {{"controller", {{"type", "pid"}, {"parameters", {{"kd_arm", -1.0}}}}}};
-  auto issues = jobs::validate(negative);
-  ASSERT_EQ(issues.size(), 1u) << dump(issues);
-  EXPECT_EQ(issues[0].pointer, "/controller/parameters/kd_arm");
-  EXPECT_NE(issues[0].message.find("must be finite and >= 0"), std::string::npos)
-      << issues[0].message;
-  EXPECT_NE(issues[0].message.find("[0, inf)"), std::string::npos) << issues[0].message;
+  expect_one_issue(negative, "/controller/parameters/kd_arm",
+                   {"must be finite and >= 0", "[0, inf)"});
   const json box_from_zero = {
       {"controller", {{"type", "pid"}, {"parameters", {{"ki_arm", {{"lower", 0.0}}}}}}}};
-  issues = jobs::validate(box_from_zero);
-  ASSERT_EQ(issues.size(), 1u) << dump(issues);
-  EXPECT_EQ(issues[0].pointer, "/controller/parameters/ki_arm/lower");
-  EXPECT_NE(issues[0].message.find("fix it at 0 with a plain number"), std::string::npos)
-      << issues[0].message;
+  expect_one_issue(box_from_zero, "/controller/parameters/ki_arm/lower",
+                   {"fix it at 0 with a plain number"});
   const json object_zero = {
       {"controller", {{"type", "pid"}, {"parameters", {{"kd_arm", {{"value", 0.0}}}}}}}};
-  issues = jobs::validate(object_zero);
-  ASSERT_EQ(issues.size(), 1u) << dump(issues);
-  EXPECT_EQ(issues[0].pointer, "/controller/parameters/kd_arm/value");
-  EXPECT_NE(issues[0].message.find("fix it at 0 with a plain number"), std::string::npos)
-      << issues[0].message;
+  expect_one_issue(object_zero, "/controller/parameters/kd_arm/value",
+                   {"fix it at 0 with a plain number"});
   const json linear_from_zero = {
       {"controller",
        {{"type", "pid"},

@@ -15,6 +15,14 @@
 namespace tuner {
 namespace {
 
+/// The diagnostics of the gains at x (tuned coordinates), scored on the problem's tuning
+/// scenarios with draw 0 and no held-out scenarios.
+Diagnostics diagnose_at(Evaluator& ev, const TuningProblem& p, const Eigen::VectorXd& x) {
+  const controllers::Params params = ev.params_for(x);
+  const auto tuning = ev.score(params, p.scenarios, 0, kFinalScoreBatch, nullptr);
+  return diagnose(ev, x, params, tuning, {}, {}, 0, kFinalScoreBatch);
+}
+
 bool has_flag(const Diagnostics& d, const std::string& code) {
   return std::any_of(d.flags.begin(), d.flags.end(),
                      [&](const DiagnosticFlag& f) { return f.code == code; });
@@ -207,10 +215,7 @@ TEST(Diagnostics, AParameterAtTheEndOfWhatTheControllerAcceptsIsNotToldToWidenIt
   TuningProblem p = short_problem();
   p.tuned = {"alpha", "k_arm"};
   Evaluator ev(p, 1);
-  const Eigen::Vector2d x(1.0, 999.0);
-  const controllers::Params params = ev.params_for(x);
-  const auto tuning = ev.score(params, p.scenarios, 0, kFinalScoreBatch, nullptr);
-  const Diagnostics d = diagnose(ev, x, params, tuning, {}, {}, 0, kFinalScoreBatch);
+  const Diagnostics d = diagnose_at(ev, p, Eigen::Vector2d(1.0, 999.0));
   ASSERT_EQ(d.parameters.size(), 2u);
   EXPECT_TRUE(d.parameters[0].near_bound);
   EXPECT_TRUE(d.parameters[0].at_admissible_limit);
@@ -235,10 +240,7 @@ TEST(Diagnostics, AGainThatMayBeZeroAtTheBottomOfItsBoxIsToldHowToSwitchItsTermO
   p.controller_type = "pid";
   p.tuned = {"kd_arm", "kp_arm"};
   Evaluator ev(p, 1);
-  const Eigen::Vector2d x(0.001, 0.01);
-  const controllers::Params params = ev.params_for(x);
-  const auto tuning = ev.score(params, p.scenarios, 0, kFinalScoreBatch, nullptr);
-  const Diagnostics d = diagnose(ev, x, params, tuning, {}, {}, 0, kFinalScoreBatch);
+  const Diagnostics d = diagnose_at(ev, p, Eigen::Vector2d(0.001, 0.01));
   ASSERT_EQ(d.parameters.size(), 2u);
   EXPECT_TRUE(d.parameters[0].near_bound);
   EXPECT_TRUE(d.parameters[0].zero_allowed);
@@ -258,10 +260,7 @@ TEST(Diagnostics, AGainThatMayBeZeroAtTheBottomOfItsBoxIsToldHowToSwitchItsTermO
   // controller accepts: not told to widen its lower bound.
   p.bounds = {{"kd_arm", 0.0, 1000.0, false}};
   Evaluator linear(p, 1);
-  const Eigen::Vector2d x0(0.0, 0.01);
-  const controllers::Params params0 = linear.params_for(x0);
-  const auto tuning0 = linear.score(params0, p.scenarios, 0, kFinalScoreBatch, nullptr);
-  const Diagnostics d0 = diagnose(linear, x0, params0, tuning0, {}, {}, 0, kFinalScoreBatch);
+  const Diagnostics d0 = diagnose_at(linear, p, Eigen::Vector2d(0.0, 0.01));
   EXPECT_TRUE(d0.parameters[0].near_bound);
   EXPECT_TRUE(d0.parameters[0].at_admissible_limit);
   EXPECT_FALSE(d0.parameters[1].at_admissible_limit);
