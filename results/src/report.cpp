@@ -213,15 +213,18 @@ std::string verdict_section(const json& run) {
   {
     std::vector<std::vector<std::string>> rows;
     for (const auto& sc : d.value("scenarios", json::array()))
-      rows.push_back({sc.value("scenario", std::string()),
-                      sc.value("held_out", false) ? "held out" : "tuning",
-                      text(sc.value("cost", json())), text(sc.value("default_cost", json())),
-                      text(sc.value("reference_cost", json())),
-                      sc.value("completed", true) ? "" : sc.value("stop_reason", std::string())});
+      rows.push_back(
+          {sc.value("scenario", std::string()), sc.value("held_out", false) ? "held out" : "tuning",
+           text(sc.value("cost", json())), text(sc.value("default_cost", json())),
+           text(sc.value("reference_cost", json())), text(sc.value("excited_cost", json())),
+           sc.value("completed", true) ? "" : sc.value("stop_reason", std::string())});
     if (!rows.empty())
-      b += html_table(
-          {"scenario", "set", "tuned", "untuned defaults", "reference controller", "stopped early"},
-          rows);
+      b += html_table({"scenario", "set", "tuned", "untuned defaults", "reference controller",
+                       "tuned, excited", "stopped early"},
+                      rows);
+    b += "<p class=\"note\">Tuned, excited: the tuned gains' cost with Gaussian noise of " +
+         svg::escape(text(d.value("thresholds", json::object()).value("excitation", json()))) +
+         " rad on every wheel and joint angle (the excitation check, docs/metrics.md).</p>\n";
   }
   // The objective and the reference it normalises by: raw values per scenario.
   const json terms = d.value("terms", json::array());

@@ -209,6 +209,69 @@ TEST(Diagnostics, TheDelayMarginAndTheMovesAreTheScoresOfThoseGainsAndPlants) {
   }
 }
 
+TEST(Diagnostics, TheExcitationCheckIsTheScoreWithThatNoiseAddedToEveryAngle) {
+  // An independent problem whose scenarios carry the excitation as their own noise (added in
+  // quadrature to the noisy scenario's) scores the same rollouts: exactly equal (raw costs, so
+  // that its normalisation, drawn on its own scenarios, does not differ).
+  TuningProblem p = short_problem();
+  p.objective.normalise = false;
+  Evaluator ev(p, 2);
+  const RunResult r = random_run(ev);
+  ASSERT_TRUE(r.diagnostics.has_value());
+  const Diagnostics& d = *r.diagnostics;
+  const double e = d.thresholds.excitation;
+  ASSERT_EQ(e, 1e-6);
+  TuningProblem excited = p;
+  for (Scenario& s : excited.scenarios) {
+    s.noise.wheel_angle = std::hypot(s.noise.wheel_angle, e);
+    s.noise.joint_angle = std::hypot(s.noise.joint_angle, e);
+  }
+  Evaluator ev_excited(excited, 1);
+  double agg = 0.0;
+  const auto scores = ev_excited.score(r.best_params, excited.scenarios, 1, kFinalScoreBatch, &agg);
+  EXPECT_EQ(d.excited_cost, agg);
+  double worst = 0.0;
+  for (size_t s = 0; s < scores.size(); ++s) {
+    EXPECT_EQ(d.scenarios[s].excited_cost, scores[s].cost) << s;
+    worst = std::max(worst, scores[s].cost / d.scenarios[s].cost);
+  }
+  EXPECT_EQ(d.excitation_ratio, worst);
+  EXPECT_TRUE(std::isnan(d.scenarios.back().excited_cost));  // held out: not excited
+  EXPECT_THROW(ev.score_excited(r.best_params, 0.0, 1, kFinalScoreBatch, nullptr),
+               std::invalid_argument);
+}
+
+TEST(Diagnostics, AnInstabilityThatRoundOffAloneDoesNotRevealIsFoundByTheExcitation) {
+  // The arm holds a point with the base at rest, an exact nominal model and ideal sensors, under
+  // a computed-torque PD (nominal feedforward): without noise nothing but round-off moves it.
+  // With the joint drives 3 periods late, kd_arm = 10.6 is stable and 10.8 just unstable (its
+  // noise-free error, grown from round-off, is still ~1e-11 rad after 2 s). The costs are
+  // floored at 1e-4 rad, so a stable loop's response to the 1e-6 rad excitation does not count.
+  TuningProblem p;
+  p.controller_type = "pid";
+  p.controller_settings.pid_feedforward = controllers::Feedforward::kNominal;
+  p.tuned = {"kp_arm", "kd_arm"};
+  p.reference.base.kind = plant::BaseReference::Kind::kHold;
+  p.objective.terms = {{"joint_rmse", 1.0}};
+  p.simulation.duration = 2.0;
+  Scenario late;
+  late.name = "late_joints";
+  late.actuation.joints.delay = 3;
+  p.scenarios = {late};
+  Evaluator ev(p, 1);
+  const Diagnostics stable = diagnose_at(ev, p, Eigen::Vector2d(100.0, 10.6));
+  const Diagnostics unstable = diagnose_at(ev, p, Eigen::Vector2d(100.0, 10.8));
+  // Without the excitation the two costs are the same floor; with it only the unstable one rises.
+  EXPECT_EQ(stable.tuning_cost, unstable.tuning_cost);
+  EXPECT_EQ(stable.excitation_ratio, 1.0);
+  EXPECT_FALSE(has_flag(stable, "unstable"));
+  EXPECT_GT(unstable.excitation_ratio, 10.0);
+  ASSERT_TRUE(has_flag(unstable, "unstable"));
+  EXPECT_FALSE(unstable.pass());
+  for (const auto& f : unstable.flags)
+    if (f.code == "unstable") EXPECT_NE(f.message.find("late_joints"), std::string::npos);
+}
+
 TEST(Diagnostics, AParameterAtTheEndOfWhatTheControllerAcceptsIsNotToldToWidenItsBound) {
   // alpha (linear, accepted in [0.1, 1]) at 1; k_arm (log-scaled, any value > 0) near the
   // upper end of its default box [0.01, 1000].
@@ -314,6 +377,19 @@ TEST(Diagnostics, ALateDriveWarnsAboveItsRatioAndASensitiveParameterInforms) {
   for (const auto& f : stopped.flags)
     if (f.code == "delay_margin") named = f.message.find("nominal stopped early") != f.message.npos;
   EXPECT_TRUE(named);
+
+  Diagnostics excited = d;  // the excitation check: strictly above its ratio
+  excited.flags.clear();
+  excited.scenarios[0].excited_cost = 0.8;
+  excited.excitation_ratio = 2.0;
+  add_flags(&excited);
+  EXPECT_FALSE(has_flag(excited, "unstable"));
+  excited.flags.clear();
+  excited.scenarios[0].excited_cost = 0.81;
+  excited.excitation_ratio = 0.81 / 0.4;
+  add_flags(&excited);
+  EXPECT_TRUE(has_flag(excited, "unstable"));
+  EXPECT_FALSE(excited.pass());
 }
 
 }  // namespace

@@ -139,6 +139,25 @@ void add_flags(Diagnostics* d) {
          "can lose the margin on the plants the tuning does not delay), or lower the upper "
          "bounds of the gains");
   }
+  if (std::isfinite(d->excitation_ratio) && d->excitation_ratio > th.excitation_ratio) {
+    const ScenarioDiagnostics* worst = nullptr;
+    for (const ScenarioDiagnostics& s : d->scenarios)
+      if (!s.held_out && s.cost > 0.0 &&
+          (!worst || s.excited_cost / s.cost > worst->excited_cost / worst->cost))
+        worst = &s;
+    flag("warning", "unstable",
+         "with Gaussian noise of " + g3(th.excitation) +
+             " rad on every wheel and joint angle (far below an encoder count) tuning scenario " +
+             worst->scenario + " costs " + g3(worst->excited_cost) + ", " +
+             g3(d->excitation_ratio) + " times its tuned " + g3(worst->cost) + " (limit " +
+             g3(th.excitation_ratio) + (worst->excited_completed ? "" : "; the rollout stops") +
+             "): the loop is unstable there, and without the excitation its unstable mode "
+             "starts from round-off and does not grow into view before the rollout ends",
+         "the tuning cannot see this instability: give that scenario sensor noise of about one "
+         "encoder count (sensor_noise.joint_angle, sensor_noise.wheel_angle) so that the tuning "
+         "meets it, and the objective a torque-variation term (chattering), which grows as the "
+         "loop loses damping; or lower the upper bounds of the gains");
+  }
   for (size_t i = 0; i < d->sensitivity.size(); ++i) {
     const ParameterSensitivity& p = d->sensitivity[i];
     if (!(p.ratio > th.sensitivity_ratio)) continue;
@@ -316,6 +335,8 @@ Diagnostics diagnose(Evaluator& ev, const Eigen::VectorXd& x, const controllers:
   if (any_moved) late = ev.score_late_drives(tuned, 1, run, batch, &d.late_drives_cost);
   if (any_moved && std::isfinite(d.tuning_cost) && d.tuning_cost > 0.0)
     d.delay_margin_ratio = d.late_drives_cost / d.tuning_cost;
+  const std::vector<ScenarioScore> excited =
+      ev.score_excited(tuned, thresholds.excitation, run, batch, &d.excited_cost);
   {  // each tuned parameter moved alone, every move scored in one parallel batch
     std::vector<controllers::Params> moved;
     std::vector<std::pair<size_t, int>> slot;  // (parameter, 0 down / 1 up) of moved[i]
@@ -375,6 +396,12 @@ Diagnostics diagnose(Evaluator& ev, const Eigen::VectorXd& x, const controllers:
       if (!held && s < late.size() && !pb.scenarios[s].own_drives) {
         sd.late_drives_cost = late[s].cost;
         sd.late_drives_completed = late[s].result.completed();
+      }
+      if (!held && s < excited.size()) {
+        sd.excited_cost = excited[s].cost;
+        sd.excited_completed = excited[s].result.completed();
+        if (sd.cost > 0.0)
+          d.excitation_ratio = std::fmax(d.excitation_ratio, sd.excited_cost / sd.cost);
       }
       if (k < channels.size()) sd.channels = channels[k];
       if (k < rv.size())
@@ -443,6 +470,8 @@ json Diagnostics::to_json() const {
                          {"reference_cost", num(s.reference_cost)},
                          {"late_drives_cost", num(s.late_drives_cost)},
                          {"late_drives_completed", s.late_drives_completed},
+                         {"excited_cost", num(s.excited_cost)},
+                         {"excited_completed", s.excited_completed},
                          {"channels", channels},
                          {"traction_loss_fraction", num(s.traction_loss_fraction)},
                          {"peak_traction_ratio", num(s.peak_traction_ratio)},
@@ -470,7 +499,9 @@ json Diagnostics::to_json() const {
                 {"reversal", thresholds.reversal},
                 {"sensitivity_step", thresholds.sensitivity_step},
                 {"sensitivity_ratio", thresholds.sensitivity_ratio},
-                {"delay_margin_ratio", thresholds.delay_margin_ratio}}},
+                {"delay_margin_ratio", thresholds.delay_margin_ratio},
+                {"excitation", thresholds.excitation},
+                {"excitation_ratio", thresholds.excitation_ratio}}},
               {"parameters", params},
               {"sensitivity", sens},
               {"tuning_cost", num(tuning_cost)},
@@ -478,6 +509,8 @@ json Diagnostics::to_json() const {
               {"heldout_ratio", num(heldout_ratio)},
               {"late_drives_cost", num(late_drives_cost)},
               {"delay_margin_ratio", num(delay_margin_ratio)},
+              {"excited_cost", num(excited_cost)},
+              {"excitation_ratio", num(excitation_ratio)},
               {"default_tuning_cost", num(default_tuning_cost)},
               {"default_validation_cost", num(default_validation_cost)},
               {"reference_tuning_cost", num(reference_tuning_cost)},

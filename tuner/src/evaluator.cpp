@@ -459,6 +459,19 @@ std::vector<ScenarioScore> Evaluator::score_late_drives(const controllers::Param
   return std::move(out.front());
 }
 
+std::vector<ScenarioScore> Evaluator::score_excited(const controllers::Params& params,
+                                                    double excitation, std::uint64_t run,
+                                                    std::uint64_t batch, double* aggregate) {
+  if (!(excitation > 0.0) || !std::isfinite(excitation))
+    throw std::invalid_argument("score_excited: excitation must be finite and > 0, got " +
+                                std::to_string(excitation));
+  std::vector<double> aggregates;
+  auto out = score_with(*controller_, std::span<const controllers::Params>(&params, 1),
+                        problem_->scenarios, run, batch, &aggregates, nullptr, 0, excitation);
+  if (aggregate) *aggregate = aggregates.front();
+  return std::move(out.front());
+}
+
 std::vector<ScenarioScore> Evaluator::score_reference(const std::vector<Scenario>& scenarios,
                                                       std::uint64_t run, std::uint64_t batch,
                                                       double* aggregate) {
@@ -477,7 +490,8 @@ std::vector<std::vector<ScenarioScore>> Evaluator::score_with(
     const controllers::Controller& controller, std::span<const controllers::Params> params,
     const std::vector<Scenario>& scenarios, std::uint64_t run, std::uint64_t batch,
     std::vector<double>* aggregates,
-    std::vector<std::vector<std::vector<ChannelDiagnostics>>>* channels, int extra_delay) {
+    std::vector<std::vector<std::vector<ChannelDiagnostics>>>* channels, int extra_delay,
+    double excitation) {
   const TuningProblem& pb = *problem_;
   const bool validation = &scenarios == &pb.validation;
   const auto& plants = validation ? impl_->validation_plants : impl_->true_plants;
@@ -492,6 +506,11 @@ std::vector<std::vector<ScenarioScore>> Evaluator::score_with(
     if (!scenarios[u].own_drives) {
       draws.back().actuation.wheels.delay += extra_delay;
       draws.back().actuation.joints.delay += extra_delay;
+    }
+    if (excitation > 0.0) {  // independent of the scenario's own noise: adds in quadrature
+      plant::SensorNoise& n = draws.back().noise;
+      n.wheel_angle = std::hypot(n.wheel_angle, excitation);
+      n.joint_angle = std::hypot(n.joint_angle, excitation);
     }
   }
   impl_->arena->execute([&] {

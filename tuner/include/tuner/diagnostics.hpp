@@ -15,6 +15,11 @@
 //    scenarios say (those with drives of their own, the job's margin cases, keep theirs),
 //    above `delay_margin_ratio` (2) times the tuned cost: the gains sit at the loop's
 //    stability limit, which a slower bus cycle or drive crosses;
+//  - the excitation check: the tuning cost per scenario with Gaussian noise of `excitation`
+//    (1e-6 rad, far below an encoder count) on every wheel and joint angle, above
+//    `excitation_ratio` (2) times the tuned scenario cost: the loop is unstable there, and a
+//    noise-free rollout seeds the unstable mode only with round-off, from which it does not
+//    grow into view before the rollout ends;
 //  - per tuned parameter (information): the tuning cost with that parameter alone moved by
 //    `sensitivity_step` (10 %) either way, flagged above `sensitivity_ratio` (2) times the
 //    tuned cost;
@@ -49,6 +54,8 @@ struct DiagnosticThresholds {
   double sensitivity_step = 0.1;    ///< relative move of one tuned parameter, -
   double sensitivity_ratio = 2.0;   ///< perturbed / tuned tuning cost
   double delay_margin_ratio = 2.0;  ///< tuning cost with drives one period late / tuned
+  double excitation = 1e-6;         ///< rad, the excitation check's noise on every angle
+  double excitation_ratio = 2.0;    ///< excited / tuned cost of a tuning scenario
 };
 
 /// Actuator figures of one channel of one rollout.
@@ -81,6 +88,10 @@ struct ScenarioDiagnostics {
   /// scenario with drives of its own (Scenario::own_drives), which keeps them.
   double late_drives_cost = std::numeric_limits<double>::quiet_NaN();
   bool late_drives_completed = true;
+  /// Tuning scenarios only: the tuned gains' cost with the excitation check's noise
+  /// (Evaluator::score_excited), and whether that rollout completed; NaN and true held out.
+  double excited_cost = std::numeric_limits<double>::quiet_NaN();
+  bool excited_completed = true;
   std::vector<ChannelDiagnostics> channels;
   /// Metrics::traction_loss_fraction and peak_traction_ratio of the tuned gains (mobile
   /// bases; NaN for a fixed base).
@@ -132,7 +143,8 @@ struct DiagnosticFlag {
   std::string severity;  ///< "warning" | "info"
   std::string code;      ///< near_bound, heldout_ratio, worse_than_defaults,
                          ///< worse_than_reference, saturation, reversal, not_excited, failed,
-                         ///< delay_margin, sensitive (info), traction, velocity_limit
+                         ///< delay_margin, unstable, sensitive (info), traction,
+                         ///< velocity_limit
   std::string message;   ///< what was found, with the numbers
   std::string advice;    ///< what to do
 };
@@ -158,6 +170,10 @@ struct Diagnostics {
   /// of its own (nothing to move: the margin is not measured).
   double late_drives_cost = std::numeric_limits<double>::quiet_NaN();
   double delay_margin_ratio = std::numeric_limits<double>::quiet_NaN();
+  /// The tuning cost under the excitation check's noise, and the largest ratio of a tuning
+  /// scenario's excited cost to its tuned cost (NaN when no tuned scenario cost is > 0).
+  double excited_cost = std::numeric_limits<double>::quiet_NaN();
+  double excitation_ratio = std::numeric_limits<double>::quiet_NaN();
   double default_tuning_cost = std::numeric_limits<double>::quiet_NaN();
   double default_validation_cost = std::numeric_limits<double>::quiet_NaN();
   double reference_tuning_cost = std::numeric_limits<double>::quiet_NaN();

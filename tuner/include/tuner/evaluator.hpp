@@ -202,6 +202,14 @@ class Evaluator {
   std::vector<ScenarioScore> score_late_drives(const controllers::Params& params, int extra_delay,
                                                std::uint64_t run, std::uint64_t batch,
                                                double* aggregate);
+  /// score() on the tuning scenarios with Gaussian noise of standard deviation `excitation`
+  /// (rad, > 0) added in quadrature to every wheel- and joint-angle measurement, the draws and
+  /// the normalisation otherwise those of the tuning scenarios: the excitation check of
+  /// Diagnostics. A noise-free rollout seeds an unstable mode only with round-off, from which it
+  /// can take longer than the rollout to grow into view; the excitation seeds every mode.
+  std::vector<ScenarioScore> score_excited(const controllers::Params& params, double excitation,
+                                           std::uint64_t run, std::uint64_t batch,
+                                           double* aggregate);
   /// The same for the reference controller with its default gains (costs under this objective,
   /// normalised by its own values from the normalisation draws, so 1 per excited term when the
   /// draws are the same). Throws std::logic_error when the objective does not normalise.
@@ -249,7 +257,8 @@ class Evaluator {
       const controllers::Controller& controller, std::span<const controllers::Params> params,
       const std::vector<Scenario>& scenarios, std::uint64_t run, std::uint64_t batch,
       std::vector<double>* aggregates,
-      std::vector<std::vector<std::vector<ChannelDiagnostics>>>* channels, int extra_delay = 0);
+      std::vector<std::vector<std::vector<ChannelDiagnostics>>>* channels, int extra_delay = 0,
+      double excitation = 0.0);
   const TuningProblem* problem_;
   std::unique_ptr<controllers::Controller> controller_;
   Bounds bounds_;
