@@ -216,15 +216,19 @@ std::string verdict_section(const json& run) {
       rows.push_back(
           {sc.value("scenario", std::string()), sc.value("held_out", false) ? "held out" : "tuning",
            text(sc.value("cost", json())), text(sc.value("default_cost", json())),
-           text(sc.value("reference_cost", json())), text(sc.value("excited_cost", json())),
+           text(sc.value("reference_cost", json())), text(sc.value("excitation_ratio", json())),
            sc.value("completed", true) ? "" : sc.value("stop_reason", std::string())});
+    const json excitation = d.value("thresholds", json::object()).value("excitation", json());
     if (!rows.empty())
       b += html_table({"scenario", "set", "tuned", "untuned defaults", "reference controller",
-                       "tuned, excited", "stopped early"},
+                       "excitation ratio", "stopped early"},
                       rows);
-    b += "<p class=\"note\">Tuned, excited: the tuned gains' cost with Gaussian noise of " +
-         svg::escape(text(d.value("thresholds", json::object()).value("excitation", json()))) +
-         " rad on every wheel and joint angle (the excitation check, docs/metrics.md).</p>\n";
+    if (!rows.empty() && excitation.is_number())
+      b += "<p class=\"note\">Excitation ratio: the tuned gains' error terms with Gaussian noise "
+           "of " +
+           svg::escape(text(excitation)) +
+           " rad on every wheel and joint angle over those without (the excitation check, "
+           "docs/metrics.md; above 2 the loop is unstable there).</p>\n";
   }
   // The objective and the reference it normalises by: raw values per scenario.
   const json terms = d.value("terms", json::array());

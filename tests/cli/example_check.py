@@ -15,7 +15,10 @@ tuning cost: the gains a user of a comparison would take), from its diagnostics 
   - no term left unexcited by every tuning scenario;
   - a delay margin: with every drive one control period late, every tuning rollout completes
     and the tuning cost is at most twice the tuned one (gains at the loop's stability limit
-    fail this).
+    fail this);
+  - stability under excitation: with 1e-6 rad of noise on every wheel and joint angle, every
+    tuning rollout completes and no tuning scenario's error terms grow more than twice (an
+    unstable loop whose unstable mode only round-off seeds fails this).
 Prints one line per run and exits 1 listing every failed check.
 """
 import json
@@ -60,6 +63,12 @@ def check(run):
     for s in d["scenarios"]:
         if not s["held_out"] and not s["late_drives_completed"]:
             bad.append(f'{who}: "{s["scenario"]}" with drives one period late stopped early')
+    exc = d["excitation_ratio"]
+    if exc is None or not exc <= 2:
+        bad.append(f"{who}: with the excitation the error terms grow x{exc} (limit 2)")
+    for s in d["scenarios"]:
+        if not s["held_out"] and not s["excited_completed"]:
+            bad.append(f'{who}: "{s["scenario"]}" with the excitation stopped early')
     for f in d["flags"]:
         if f["code"] == "not_excited" and f["severity"] == "warning":
             bad.append(f'{who}: {f["message"]}')
@@ -73,6 +82,7 @@ def check(run):
           f"{ratio if ratio is None else format(ratio, '.3g')}, defaults "
           f'{d["default_tuning_cost"]:.4g}, closest to a bound {100 * edge:.1f} %, max time at '
           f"limit {sat:.3f}, max reversal {rev:.3f}, late drives x{(late or float('nan')) / t:.3g}, "
+          f"excited x{exc if exc is None else format(exc, '.3g')}, "
           f"worst {100 * step:.0f} % move of one parameter x{worst:.3g}: "
           f"{'ok' if not bad else 'FAILED'}")
     return bad

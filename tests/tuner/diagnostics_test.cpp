@@ -215,6 +215,7 @@ TEST(Diagnostics, TheExcitationCheckIsTheScoreWithThatNoiseAddedToEveryAngle) {
   // that its normalisation, drawn on its own scenarios, does not differ).
   TuningProblem p = short_problem();
   p.objective.normalise = false;
+  p.objective.saturation.weight = p.objective.reversal.weight = 0.0;  // error terms alone
   Evaluator ev(p, 2);
   const RunResult r = random_run(ev);
   ASSERT_TRUE(r.diagnostics.has_value());
@@ -230,9 +231,18 @@ TEST(Diagnostics, TheExcitationCheckIsTheScoreWithThatNoiseAddedToEveryAngle) {
   double agg = 0.0;
   const auto scores = ev_excited.score(r.best_params, excited.scenarios, 1, kFinalScoreBatch, &agg);
   EXPECT_EQ(d.excited_cost, agg);
+  EXPECT_NE(d.scenarios[0].excited_cost, d.scenarios[0].cost);  // the noise changes the rollout
+  // Every term is an error term and no penalty is active, so the check's error terms are the
+  // whole cost here.
+  for (const ObjectiveTerm& t : p.objective.terms)
+    ASSERT_NE(error_family(t.metric), ErrorFamily::kNone) << t.metric;
+  ASSERT_EQ(
+      p.objective.saturation.weight + p.objective.reversal.weight + p.objective.chattering.weight,
+      0.0);
   double worst = 0.0;
   for (size_t s = 0; s < scores.size(); ++s) {
     EXPECT_EQ(d.scenarios[s].excited_cost, scores[s].cost) << s;
+    EXPECT_EQ(d.scenarios[s].excitation_ratio, scores[s].cost / d.scenarios[s].cost) << s;
     worst = std::max(worst, scores[s].cost / d.scenarios[s].cost);
   }
   EXPECT_EQ(d.excitation_ratio, worst);
@@ -246,13 +256,15 @@ TEST(Diagnostics, AnInstabilityThatRoundOffAloneDoesNotRevealIsFoundByTheExcitat
   // a computed-torque PD (nominal feedforward): without noise nothing but round-off moves it.
   // With the joint drives 3 periods late, kd_arm = 10.6 is stable and 10.8 just unstable (its
   // noise-free error, grown from round-off, is still ~1e-11 rad after 2 s). The costs are
-  // floored at 1e-4 rad, so a stable loop's response to the 1e-6 rad excitation does not count.
+  // floored at 1e-4 rad, so a stable loop's response to the 1e-6 rad excitation does not count;
+  // the torque-variation term, which the excitation raises in the stable loop too, is not
+  // compared.
   TuningProblem p;
   p.controller_type = "pid";
   p.controller_settings.pid_feedforward = controllers::Feedforward::kNominal;
   p.tuned = {"kp_arm", "kd_arm"};
   p.reference.base.kind = plant::BaseReference::Kind::kHold;
-  p.objective.terms = {{"joint_rmse", 1.0}};
+  p.objective.terms = {{"joint_rmse", 1.0}, {"chattering", 1.0}};
   p.simulation.duration = 2.0;
   Scenario late;
   late.name = "late_joints";
@@ -264,10 +276,23 @@ TEST(Diagnostics, AnInstabilityThatRoundOffAloneDoesNotRevealIsFoundByTheExcitat
   // Without the excitation the two costs are the same floor; with it only the unstable one rises.
   EXPECT_EQ(stable.tuning_cost, unstable.tuning_cost);
   EXPECT_EQ(stable.excitation_ratio, 1.0);
+  EXPECT_GT(stable.scenarios[0].excited_cost, 2.0 * stable.scenarios[0].cost);  // torque term
   EXPECT_FALSE(has_flag(stable, "unstable"));
   EXPECT_GT(unstable.excitation_ratio, 10.0);
   ASSERT_TRUE(has_flag(unstable, "unstable"));
-  EXPECT_FALSE(unstable.pass());
+  // The only warning that tells the two apart.
+  auto warnings = [](const Diagnostics& d) {
+    std::vector<std::string> codes;
+    for (const auto& f : d.flags)
+      if (f.severity == "warning") codes.push_back(f.code);
+    return codes;
+  };
+  std::vector<std::string> expected = warnings(stable);
+  expected.push_back("unstable");
+  std::vector<std::string> got = warnings(unstable);
+  std::sort(expected.begin(), expected.end());
+  std::sort(got.begin(), got.end());
+  EXPECT_EQ(got, expected);
   for (const auto& f : unstable.flags)
     if (f.code == "unstable") EXPECT_NE(f.message.find("late_joints"), std::string::npos);
 }
@@ -381,15 +406,19 @@ TEST(Diagnostics, ALateDriveWarnsAboveItsRatioAndASensitiveParameterInforms) {
   Diagnostics excited = d;  // the excitation check: strictly above its ratio
   excited.flags.clear();
   excited.scenarios[0].excited_cost = 0.8;
-  excited.excitation_ratio = 2.0;
+  excited.scenarios[0].excitation_ratio = excited.excitation_ratio = 2.0;
   add_flags(&excited);
   EXPECT_FALSE(has_flag(excited, "unstable"));
   excited.flags.clear();
   excited.scenarios[0].excited_cost = 0.81;
-  excited.excitation_ratio = 0.81 / 0.4;
+  excited.scenarios[0].excitation_ratio = excited.excitation_ratio = 0.81 / 0.4;
   add_flags(&excited);
   EXPECT_TRUE(has_flag(excited, "unstable"));
   EXPECT_FALSE(excited.pass());
+  excited.flags.clear();  // without per-scenario figures the flag still stands
+  excited.scenarios.clear();
+  add_flags(&excited);
+  EXPECT_TRUE(has_flag(excited, "unstable"));
 }
 
 }  // namespace

@@ -142,15 +142,19 @@ void add_flags(Diagnostics* d) {
   if (std::isfinite(d->excitation_ratio) && d->excitation_ratio > th.excitation_ratio) {
     const ScenarioDiagnostics* worst = nullptr;
     for (const ScenarioDiagnostics& s : d->scenarios)
-      if (!s.held_out && s.cost > 0.0 &&
-          (!worst || s.excited_cost / s.cost > worst->excited_cost / worst->cost))
+      if (!s.held_out && std::isfinite(s.excitation_ratio) &&
+          (!worst || s.excitation_ratio > worst->excitation_ratio))
         worst = &s;
+    const std::string where =
+        worst ? "tuning scenario " + worst->scenario +
+                    (worst->excited_completed ? "" : " (whose excited rollout stops early)")
+              : "a tuning scenario";
     flag("warning", "unstable",
          "with Gaussian noise of " + g3(th.excitation) +
-             " rad on every wheel and joint angle (far below an encoder count) tuning scenario " +
-             worst->scenario + " costs " + g3(worst->excited_cost) + ", " +
-             g3(d->excitation_ratio) + " times its tuned " + g3(worst->cost) + " (limit " +
-             g3(th.excitation_ratio) + (worst->excited_completed ? "" : "; the rollout stops") +
+             " rad on every wheel and joint angle (far below an encoder count) the error terms "
+             "of " +
+             where + " grow " + g3(d->excitation_ratio) + " times (limit " +
+             g3(th.excitation_ratio) +
              "): the loop is unstable there, and without the excitation its unstable mode "
              "starts from round-off and does not grow into view before the rollout ends",
          "the tuning cannot see this instability: give that scenario sensor noise of about one "
@@ -377,6 +381,24 @@ Diagnostics diagnose(Evaluator& ev, const Eigen::VectorXd& x, const controllers:
   }
   const std::vector<std::vector<double>>& rv = ev.reference_values();
   const size_t nt = pb.scenarios.size();
+  // The excitation check compares the objective's error terms alone: a torque-variation term
+  // or a penalty responds to the excitation itself, an unstable loop's errors grow.
+  ObjectiveSpec errors = pb.objective;
+  errors.terms.clear();
+  errors.saturation.weight = errors.reversal.weight = errors.chattering.weight = 0.0;
+  std::vector<size_t> error_terms;
+  for (size_t i = 0; i < pb.objective.terms.size(); ++i)
+    if (error_family(pb.objective.terms[i].metric) != ErrorFamily::kNone) {
+      errors.terms.push_back(pb.objective.terms[i]);
+      error_terms.push_back(i);
+    }
+  auto error_cost = [&](const ScenarioScore& sc, size_t s) {
+    if (errors.terms.empty()) return std::numeric_limits<double>::quiet_NaN();
+    std::vector<double> ref;
+    if (s < rv.size())
+      for (size_t i : error_terms) ref.push_back(rv[s][i]);
+    return scenario_cost(errors, sc.result, ref, pb.simulation.duration);
+  };
   for (int held = 0; held < 2; ++held) {
     const auto& scores = held ? validation : tuning;
     const auto& defs = held ? dv : dt;
@@ -400,8 +422,11 @@ Diagnostics diagnose(Evaluator& ev, const Eigen::VectorXd& x, const controllers:
       if (!held && s < excited.size()) {
         sd.excited_cost = excited[s].cost;
         sd.excited_completed = excited[s].result.completed();
-        if (sd.cost > 0.0)
-          d.excitation_ratio = std::fmax(d.excitation_ratio, sd.excited_cost / sd.cost);
+        const double before = error_cost(scores[s], s), after = error_cost(excited[s], s);
+        if (before > 0.0) {
+          sd.excitation_ratio = after / before;
+          d.excitation_ratio = std::fmax(d.excitation_ratio, sd.excitation_ratio);
+        }
       }
       if (k < channels.size()) sd.channels = channels[k];
       if (k < rv.size())
@@ -472,6 +497,7 @@ json Diagnostics::to_json() const {
                          {"late_drives_completed", s.late_drives_completed},
                          {"excited_cost", num(s.excited_cost)},
                          {"excited_completed", s.excited_completed},
+                         {"excitation_ratio", num(s.excitation_ratio)},
                          {"channels", channels},
                          {"traction_loss_fraction", num(s.traction_loss_fraction)},
                          {"peak_traction_ratio", num(s.peak_traction_ratio)},

@@ -100,6 +100,15 @@ bool starts_with(const std::string& s, std::string_view prefix) {
 
 }  // namespace
 
+ErrorFamily error_family(const std::string& m) {
+  if (starts_with(m, "joint_") || m == "wheel_rmse") return ErrorFamily::kAngle;
+  if (starts_with(m, "ee_") || starts_with(m, "base_") || starts_with(m, "lateral_") ||
+      starts_with(m, "along_track_"))
+    return ErrorFamily::kLength;
+  metric_value(Metrics{}, m);  // throws for an unknown name
+  return ErrorFamily::kNone;
+}
+
 double term_floor(const ObjectiveSpec& o, std::size_t i, double T) {
   const ObjectiveTerm& term = o.terms.at(i);
   if (std::isfinite(term.floor)) return term.floor;
@@ -111,16 +120,10 @@ double term_floor(const ObjectiveSpec& o, std::size_t i, double T) {
   if (m == "peak_torque") return f.torque;
   if (m == "chattering") return f.torque;  // N m/s: F per second
   if (m == "effort") return f.torque * f.torque * T;
-  double e;  // the error family
-  if (starts_with(m, "joint_") || m == "wheel_rmse") {
-    e = f.angle;
-  } else if (starts_with(m, "ee_") || starts_with(m, "base_") || starts_with(m, "lateral_") ||
-             starts_with(m, "along_track_")) {
-    e = f.length;
-  } else {
-    metric_value(Metrics{}, m);  // throws for an unknown name
+  const ErrorFamily family = error_family(m);
+  if (family == ErrorFamily::kNone)
     throw std::invalid_argument("term_floor: metric \"" + m + "\" has no floor family");
-  }
+  const double e = family == ErrorFamily::kAngle ? f.angle : f.length;
   if (ends_with(m, "_iae")) return e * T;
   if (ends_with(m, "_ise")) return e * e * T;
   if (ends_with(m, "_itae")) return 0.5 * e * T * T;

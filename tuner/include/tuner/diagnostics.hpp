@@ -15,11 +15,13 @@
 //    scenarios say (those with drives of their own, the job's margin cases, keep theirs),
 //    above `delay_margin_ratio` (2) times the tuned cost: the gains sit at the loop's
 //    stability limit, which a slower bus cycle or drive crosses;
-//  - the excitation check: the tuning cost per scenario with Gaussian noise of `excitation`
-//    (1e-6 rad, far below an encoder count) on every wheel and joint angle, above
-//    `excitation_ratio` (2) times the tuned scenario cost: the loop is unstable there, and a
-//    noise-free rollout seeds the unstable mode only with round-off, from which it does not
-//    grow into view before the rollout ends;
+//  - the excitation check: per tuning scenario, the objective's error terms (angles and
+//    lengths, normalised as in the objective, without torque terms and penalties, which respond
+//    to the excitation itself) with Gaussian noise of `excitation` (1e-6 rad, far below an
+//    encoder count) on every wheel and joint angle, above `excitation_ratio` (2) times the
+//    tuned gains' error terms there: the loop is unstable, and a noise-free rollout seeds the
+//    unstable mode only with round-off, from which it does not grow into view before the
+//    rollout ends;
 //  - per tuned parameter (information): the tuning cost with that parameter alone moved by
 //    `sensitivity_step` (10 %) either way, flagged above `sensitivity_ratio` (2) times the
 //    tuned cost;
@@ -89,9 +91,12 @@ struct ScenarioDiagnostics {
   double late_drives_cost = std::numeric_limits<double>::quiet_NaN();
   bool late_drives_completed = true;
   /// Tuning scenarios only: the tuned gains' cost with the excitation check's noise
-  /// (Evaluator::score_excited), and whether that rollout completed; NaN and true held out.
+  /// (Evaluator::score_excited), whether that rollout completed, and the ratio of its error
+  /// terms to the tuned rollout's (the excitation check; NaN when the objective has no error
+  /// term or the tuned error terms cost 0); NaN, true and NaN held out.
   double excited_cost = std::numeric_limits<double>::quiet_NaN();
   bool excited_completed = true;
+  double excitation_ratio = std::numeric_limits<double>::quiet_NaN();
   std::vector<ChannelDiagnostics> channels;
   /// Metrics::traction_loss_fraction and peak_traction_ratio of the tuned gains (mobile
   /// bases; NaN for a fixed base).
@@ -170,8 +175,8 @@ struct Diagnostics {
   /// of its own (nothing to move: the margin is not measured).
   double late_drives_cost = std::numeric_limits<double>::quiet_NaN();
   double delay_margin_ratio = std::numeric_limits<double>::quiet_NaN();
-  /// The tuning cost under the excitation check's noise, and the largest ratio of a tuning
-  /// scenario's excited cost to its tuned cost (NaN when no tuned scenario cost is > 0).
+  /// The tuning cost under the excitation check's noise, and the largest per-scenario
+  /// excitation_ratio of the tuning scenarios (NaN when none is measured).
   double excited_cost = std::numeric_limits<double>::quiet_NaN();
   double excitation_ratio = std::numeric_limits<double>::quiet_NaN();
   double default_tuning_cost = std::numeric_limits<double>::quiet_NaN();
@@ -202,8 +207,8 @@ class Evaluator;
 /// (run, batch: their draws) and the actuator figures of those rollouts (`channels`: tuning
 /// first, then validation; Evaluator::score()). This function scores the untuned defaults
 /// (Evaluator::initial_point()), the reference controller, the tuned gains with late drives and
-/// each parameter's moves (ParameterSensitivity) with the same draws, so all are compared on the
-/// same noise and gusts.
+/// with the excitation (Evaluator::score_excited) and each parameter's moves
+/// (ParameterSensitivity) with the same draws, so all are compared on the same noise and gusts.
 Diagnostics diagnose(Evaluator& evaluator, const Eigen::VectorXd& x,
                      const controllers::Params& tuned, const std::vector<ScenarioScore>& tuning,
                      const std::vector<ScenarioScore>& validation,

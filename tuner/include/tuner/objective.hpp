@@ -87,6 +87,12 @@ struct ObjectiveSpec {
 /// weight * max(0, value / threshold - 1), or 0 when the penalty is inactive (weight 0).
 double hinge_penalty(const HingePenalty& penalty, double value);
 
+/// The error family of a metric: angles (joint_*, wheel_rmse), lengths (ee_*, base_*,
+/// lateral_*, along_track_*; by name prefix), or none (times, percentages, torques, fractions).
+/// Throws std::invalid_argument for a name outside those families that is not a metric.
+enum class ErrorFamily { kNone, kAngle, kLength };
+ErrorFamily error_family(const std::string& metric);
+
 /// Floor f_i of term i, in the unit of its metric: the term's own floor when set, else the
 /// family floor F of ObjectiveSpec::floors scaled to the metric's unit for a run of `duration`
 /// T seconds, as the value of a constant error F over the whole run: F for RMSE, peak and band
