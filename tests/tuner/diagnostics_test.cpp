@@ -293,8 +293,11 @@ TEST(Diagnostics, AnInstabilityThatRoundOffAloneDoesNotRevealIsFoundByTheExcitat
   std::sort(expected.begin(), expected.end());
   std::sort(got.begin(), got.end());
   EXPECT_EQ(got, expected);
-  for (const auto& f : unstable.flags)
-    if (f.code == "unstable") EXPECT_NE(f.message.find("late_joints"), std::string::npos);
+  for (const auto& f : unstable.flags) {
+    if (f.code == "unstable") {
+      EXPECT_NE(f.message.find("late_joints"), std::string::npos) << f.message;
+    }
+  }
 }
 
 TEST(Diagnostics, AParameterAtTheEndOfWhatTheControllerAcceptsIsNotToldToWidenItsBound) {

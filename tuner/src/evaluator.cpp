@@ -431,13 +431,7 @@ std::vector<ScenarioScore> Evaluator::score(
     const controllers::Params& params, const std::vector<Scenario>& scenarios, std::uint64_t run,
     std::uint64_t batch, double* aggregate,
     std::vector<std::vector<ChannelDiagnostics>>* channels) {
-  std::vector<double> aggregates;
-  std::vector<std::vector<std::vector<ChannelDiagnostics>>> per;
-  auto out = score_with(*controller_, std::span<const controllers::Params>(&params, 1), scenarios,
-                        run, batch, &aggregates, channels ? &per : nullptr);
-  if (aggregate) *aggregate = aggregates.front();
-  if (channels) *channels = std::move(per.front());
-  return std::move(out.front());
+  return score_one(*controller_, params, scenarios, run, batch, aggregate, channels);
 }
 
 std::vector<std::vector<ScenarioScore>> Evaluator::score_many(
@@ -452,11 +446,8 @@ std::vector<ScenarioScore> Evaluator::score_late_drives(const controllers::Param
   if (extra_delay < 0)
     throw std::invalid_argument("score_late_drives: extra_delay must be >= 0, got " +
                                 std::to_string(extra_delay));
-  std::vector<double> aggregates;
-  auto out = score_with(*controller_, std::span<const controllers::Params>(&params, 1),
-                        problem_->scenarios, run, batch, &aggregates, nullptr, extra_delay);
-  if (aggregate) *aggregate = aggregates.front();
-  return std::move(out.front());
+  return score_one(*controller_, params, problem_->scenarios, run, batch, aggregate, nullptr,
+                   extra_delay);
 }
 
 std::vector<ScenarioScore> Evaluator::score_excited(const controllers::Params& params,
@@ -465,11 +456,8 @@ std::vector<ScenarioScore> Evaluator::score_excited(const controllers::Params& p
   if (!(excitation > 0.0) || !std::isfinite(excitation))
     throw std::invalid_argument("score_excited: excitation must be finite and > 0, got " +
                                 std::to_string(excitation));
-  std::vector<double> aggregates;
-  auto out = score_with(*controller_, std::span<const controllers::Params>(&params, 1),
-                        problem_->scenarios, run, batch, &aggregates, nullptr, 0, excitation);
-  if (aggregate) *aggregate = aggregates.front();
-  return std::move(out.front());
+  return score_one(*controller_, params, problem_->scenarios, run, batch, aggregate, nullptr, 0,
+                   excitation);
 }
 
 std::vector<ScenarioScore> Evaluator::score_reference(const std::vector<Scenario>& scenarios,
@@ -477,12 +465,22 @@ std::vector<ScenarioScore> Evaluator::score_reference(const std::vector<Scenario
                                                       double* aggregate) {
   if (!impl_->reference_controller)
     throw std::logic_error("score_reference: the objective does not normalise (no reference)");
-  const controllers::Params defaults = impl_->reference_controller->default_params();
+  return score_one(*impl_->reference_controller, impl_->reference_controller->default_params(),
+                   scenarios, run, batch, aggregate, nullptr);
+}
+
+std::vector<ScenarioScore> Evaluator::score_one(
+    const controllers::Controller& controller, const controllers::Params& params,
+    const std::vector<Scenario>& scenarios, std::uint64_t run, std::uint64_t batch,
+    double* aggregate, std::vector<std::vector<ChannelDiagnostics>>* channels, int extra_delay,
+    double excitation) {
   std::vector<double> aggregates;
+  std::vector<std::vector<std::vector<ChannelDiagnostics>>> per;
   auto out =
-      score_with(*impl_->reference_controller, std::span<const controllers::Params>(&defaults, 1),
-                 scenarios, run, batch, &aggregates, nullptr);
+      score_with(controller, std::span<const controllers::Params>(&params, 1), scenarios, run,
+                 batch, &aggregates, channels ? &per : nullptr, extra_delay, excitation);
   if (aggregate) *aggregate = aggregates.front();
+  if (channels) *channels = std::move(per.front());
   return std::move(out.front());
 }
 

@@ -57,7 +57,7 @@ struct DiagnosticThresholds {
   double sensitivity_ratio = 2.0;   ///< perturbed / tuned tuning cost
   double delay_margin_ratio = 2.0;  ///< tuning cost with drives one period late / tuned
   double excitation = 1e-6;         ///< rad, the excitation check's noise on every angle
-  double excitation_ratio = 2.0;    ///< excited / tuned cost of a tuning scenario
+  double excitation_ratio = 2.0;    ///< excited / tuned error terms of a tuning scenario
 };
 
 /// Actuator figures of one channel of one rollout.

@@ -251,6 +251,14 @@ class Evaluator {
 
  private:
   struct Impl;
+  // score_with() of one parameter set: its scenario scores, its aggregate (optional) and its
+  // actuator figures (optional).
+  std::vector<ScenarioScore> score_one(const controllers::Controller& controller,
+                                       const controllers::Params& params,
+                                       const std::vector<Scenario>& scenarios, std::uint64_t run,
+                                       std::uint64_t batch, double* aggregate,
+                                       std::vector<std::vector<ChannelDiagnostics>>* channels,
+                                       int extra_delay = 0, double excitation = 0.0);
   // Every (parameter set, scenario) pair of params x scenarios in parallel; channels (optional)
   // per parameter set and scenario.
   std::vector<std::vector<ScenarioScore>> score_with(
