@@ -119,20 +119,35 @@ double fuzzy_inference(const FuzzyTable& table, double e_n, double ed_n) {
 PidController::PidController(const plant::Model& nominal, const ControllerSettings& settings,
                              bool fuzzy)
     : Controller(fuzzy ? "fuzzy_pid" : "pid", nominal, settings), fuzzy_(fuzzy) {
-  if (!nominal.fixed_base()) {
-    idx_kp_wheel_ =
-        add_parameter({"kp_wheel", "N m/rad", "proportional gain, wheels", 20.0, 0.01, 1e4, true});
-    idx_ki_wheel_ = add_parameter(
-        {"ki_wheel", "N m/(rad s)", "integral gain, wheels", 5.0, 0.01, 1e4, true, true});
-    idx_kd_wheel_ = add_parameter(
-        {"kd_wheel", "N m s/rad", "derivative gain, wheels", 2.0, 0.001, 1e3, true, true});
+  if (settings_.pid_gains == PidGains::kTorque) {
+    if (!nominal.fixed_base()) {
+      idx_kp_wheel_ = add_parameter(
+          {"kp_wheel", "N m/rad", "proportional gain, wheels", 20.0, 0.01, 1e4, true});
+      idx_ki_wheel_ = add_parameter(
+          {"ki_wheel", "N m/(rad s)", "integral gain, wheels", 5.0, 0.01, 1e4, true, true});
+      idx_kd_wheel_ = add_parameter(
+          {"kd_wheel", "N m s/rad", "derivative gain, wheels", 2.0, 0.001, 1e3, true, true});
+    }
+    idx_kp_arm_ =
+        add_parameter({"kp_arm", "N m/rad", "proportional gain, arm", 60.0, 0.01, 1e4, true});
+    idx_ki_arm_ =
+        add_parameter({"ki_arm", "N m/(rad s)", "integral gain, arm", 30.0, 0.01, 1e4, true, true});
+    idx_kd_arm_ =
+        add_parameter({"kd_arm", "N m s/rad", "derivative gain, arm", 2.0, 0.001, 1e3, true, true});
+  } else {  // per unit of nominal inertia: ct_pd's stiffness and damping, ki = 0.5/s x kp
+    if (!nominal.fixed_base()) {
+      idx_kp_wheel_ =
+          add_parameter({"kp_wheel", "1/s^2", "stiffness, wheels", 100.0, 0.1, 1e5, true});
+      idx_ki_wheel_ = add_parameter(
+          {"ki_wheel", "1/s^3", "integral stiffness, wheels", 50.0, 0.1, 1e6, true, true});
+      idx_kd_wheel_ =
+          add_parameter({"kd_wheel", "1/s", "damping, wheels", 20.0, 0.1, 1e3, true, true});
+    }
+    idx_kp_arm_ = add_parameter({"kp_arm", "1/s^2", "stiffness, arm", 400.0, 0.1, 1e5, true});
+    idx_ki_arm_ =
+        add_parameter({"ki_arm", "1/s^3", "integral stiffness, arm", 200.0, 0.1, 1e6, true, true});
+    idx_kd_arm_ = add_parameter({"kd_arm", "1/s", "damping, arm", 40.0, 0.1, 1e3, true, true});
   }
-  idx_kp_arm_ =
-      add_parameter({"kp_arm", "N m/rad", "proportional gain, arm", 60.0, 0.01, 1e4, true});
-  idx_ki_arm_ =
-      add_parameter({"ki_arm", "N m/(rad s)", "integral gain, arm", 30.0, 0.01, 1e4, true, true});
-  idx_kd_arm_ =
-      add_parameter({"kd_arm", "N m s/rad", "derivative gain, arm", 2.0, 0.001, 1e3, true, true});
   idx_ilimit_ = add_parameter(
       {"integral_limit", "rad s", "anti-windup clamp of |integral of e|", 0.5, 1e-4, 100.0, true});
   if (fuzzy_) {
@@ -188,11 +203,15 @@ void PidController::control_law(ControllerState& base, const ControlInput& in,
       break;
   }
   const plant::VecV& limits = nominal_.torque_limits();
+  const bool per_inertia = settings_.pid_gains == PidGains::kInertia;
+  const plant::MatV* M =
+      per_inertia ? &plant::reduced_mass_matrix(nominal_, st.nominal_data, in.q) : nullptr;
   for (int c = 0; c < nv; ++c) {
     const bool wheel = is_wheel(c);
-    double kp = v[static_cast<size_t>(wheel ? idx_kp_wheel_ : idx_kp_arm_)];
-    double ki = v[static_cast<size_t>(wheel ? idx_ki_wheel_ : idx_ki_arm_)];
-    double kd = v[static_cast<size_t>(wheel ? idx_kd_wheel_ : idx_kd_arm_)];
+    const double unit = per_inertia ? (*M)(c, c) : 1.0;  // N m per (rad/s^2), or 1
+    double kp = unit * v[static_cast<size_t>(wheel ? idx_kp_wheel_ : idx_kp_arm_)];
+    double ki = unit * v[static_cast<size_t>(wheel ? idx_ki_wheel_ : idx_ki_arm_)];
+    double kd = unit * v[static_cast<size_t>(wheel ? idx_kd_wheel_ : idx_kd_arm_)];
     const double e = st.error(c), ed = st.error_rate(c);
     if (fuzzy_) {
       const double e_n = e / v[static_cast<size_t>(idx_e_scale_)];

@@ -347,6 +347,7 @@ json controller_settings_json(const ControllerSettings& s) {
                                  ? "finite_difference"
                                  : "feedforward"},
       {"feedforward", kFeedforward[static_cast<int>(s.pid_feedforward)]},
+      {"pid_gains", s.pid_gains == PidGains::kInertia ? "inertia" : "torque"},
       {"mpc",
        {{"horizon", m.horizon},
         {"step", m.step},
@@ -384,8 +385,8 @@ ControllerSettings parse_controller_settings(const json& s, double control_perio
   if (!s.is_object()) bad(pointer, "must be an object" + got(s));
   only_keys(s,
             {"rbf", "surface", "integral_action", "switching", "fractional",
-             "friction_compensation", "wheel_acceleration", "feedforward", "fuzzy_kp_rules",
-             "fuzzy_ki_rules", "fuzzy_kd_rules", "torque", "mpc", "aukf"},
+             "friction_compensation", "wheel_acceleration", "feedforward", "pid_gains",
+             "fuzzy_kp_rules", "fuzzy_ki_rules", "fuzzy_kd_rules", "torque", "mpc", "aukf"},
             pointer);
   if (s.contains("rbf")) {
     const json& rbf = s["rbf"];
@@ -460,6 +461,10 @@ ControllerSettings parse_controller_settings(const json& s, double control_perio
     out.pid_feedforward =
         kByIndex[choice_at(s, "feedforward", {"none", "gravity", "nominal"}, pointer)];
   }
+  if (s.contains("pid_gains"))
+    out.pid_gains = choice_at(s, "pid_gains", {"torque", "inertia"}, pointer) == 1
+                        ? PidGains::kInertia
+                        : PidGains::kTorque;
   for (const auto& [key, table] :
        {std::pair<const char*, std::vector<int>*>{"fuzzy_kp_rules", &out.fuzzy_kp_rules},
         {"fuzzy_ki_rules", &out.fuzzy_ki_rules},

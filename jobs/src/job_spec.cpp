@@ -262,6 +262,7 @@ ScenarioSpec parse_scenario(const json& s, const plant::Actuation& actuation,
   sc.variations.friction_scale = num(v, "friction_scale", 1.0);
   sc.variations.traction_scale = num(v, "traction_scale", 1.0);
   if (has(s, "seed")) sc.seed = s["seed"].get<std::uint64_t>();
+  sc.draws = integer(s, "draws", 1);
   return sc;
 }
 
@@ -303,6 +304,7 @@ json scenario_to_json(const ScenarioSpec& sc) {
                      {"traction_scale", sc.variations.traction_scale}};
   j["end_effector_force"] = to_json(env.end_effector_force);
   if (sc.seed) j["seed"] = *sc.seed;
+  j["draws"] = sc.draws;
   return j;
 }
 

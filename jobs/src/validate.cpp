@@ -658,6 +658,17 @@ bool bool_setting(const json* settings, const char* key) {
   return false;
 }
 
+// A scenario whose rollouts differ from one noise draw to the next: some sensor noise above
+// 0, or a random wind.
+bool is_random(const json& scenario) {
+  if (const json* n = field(scenario, "sensor_noise"); n && n->is_object())
+    for (const auto& [key, value] : n->items())
+      if (value.is_number() && value.get<double>() > 0.0) return true;
+  const json* w = field(scenario, "wind");
+  const json* profile = w ? field(*w, "profile") : nullptr;
+  return profile && profile->is_string() && profile->get<std::string>() == "random";
+}
+
 void check_scenarios(const json& job, Issues* out) {
   std::map<std::string, std::string> names;  // name -> pointer of first use
   for (const char* list : {"scenarios", "validation_scenarios"}) {
@@ -675,6 +686,12 @@ void check_scenarios(const json& job, Issues* out) {
                                      "validation_scenarios");
         }
       }
+      if (const json* draws = field(s, "draws");
+          draws && draws->is_number_integer() && draws->get<long long>() > 1 && !is_random(s))
+        out->add(sp + "/draws",
+                 "more than one draw repeats the same rollout: the scenario has no sensor noise "
+                 "and no random wind (give it sensor_noise or a \"random\" wind profile, or "
+                 "leave draws at 1)");
       const json* surface = field(s, "surface");
       if (!surface || !surface->is_object()) continue;
       const std::string fp = sp + "/surface";

@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "controllers/controller.hpp"
+#include "controllers/gain_file.hpp"
 #include "controllers/kanayama.hpp"
 #include "plant/dynamics.hpp"
 #include "plant/integrator.hpp"
@@ -148,6 +149,67 @@ TEST(BaselinesTest, PidIntegralAndDerivativeGainsAreLogScaledAndAcceptZero) {
   };
   EXPECT_EQ((torque_after(0.0, 1000) - torque_after(0.0, 2)).cwiseAbs().maxCoeff(), kExact);
   EXPECT_GT((torque_after(30.0, 1000) - torque_after(30.0, 2)).cwiseAbs().minCoeff(), 0.0);
+}
+
+// pid_gains "inertia": the feedback torque of every channel is the torque-unit law's with the
+// same numbers times the channel's nominal inertia Mbar_nom,cc(q) at the measured q (the
+// feedback is linear in the gains while unsaturated, so the difference of the commands at
+// gains 2g and g is the feedback of g alone, the feedforward cancelling); the units change.
+TEST(BaselinesTest, InertiaUnitGainsAreTorqueGainsTimesTheNominalInertia) {
+  for (const plant::ModelDescription& d :
+       {plant::fixed_arm_description(), plant::default_description()}) {
+    const plant::Model m(d);
+    plant::Data data(m);
+    ControllerSettings torque, inertia;
+    inertia.pid_gains = PidGains::kInertia;
+    for (const char* type : {"pid", "fuzzy_pid"}) {
+      const auto ct = make_controller(type, m, torque), ci = make_controller(type, m, inertia);
+      ASSERT_EQ(ct->parameters().size(), ci->parameters().size());
+      EXPECT_EQ(ci->parameters()[static_cast<size_t>(ci->parameter_index("kp_arm"))].unit, "1/s^2");
+      EXPECT_EQ(ci->parameters()[static_cast<size_t>(ci->parameter_index("ki_arm"))].unit, "1/s^3");
+      EXPECT_EQ(ci->parameters()[static_cast<size_t>(ci->parameter_index("kd_arm"))].unit, "1/s");
+      ControlInput in = ControlInput::zeros(m);
+      plant::BaseReference base;  // a moving base: the wheels have rate errors too
+      base.speed = 0.5;
+      in.base = base.sample(1.0);
+      const int na = 3, first = m.nv() - na;  // the arm joints are the last channels
+      for (int j = 0; j < na; ++j) {
+        in.q(m.nq() - na + j) = 0.3 - 0.4 * j;
+        in.q_ref(first + j) = in.q(m.nq() - na + j) + 1e-3 * (j + 1);
+        in.eta(first + j) = 2e-3 * (1 - j);
+      }
+      const plant::VecV diag =
+          plant::reduced_mass_matrix(m, data, in.q).diagonal();  // N m per rad/s^2
+      auto feedback = [&](const Controller& c) {  // the same numbers for both: ct's defaults
+        auto command = [&](double scale) {
+          Params p = ct->default_params();
+          for (const char* g : {"kp_arm", "ki_arm", "kd_arm", "kp_wheel", "ki_wheel", "kd_wheel"})
+            if (c.parameter_index(g) >= 0)
+              p.values[static_cast<size_t>(c.parameter_index(g))] *= scale;
+          auto st = c.make_state(p);
+          plant::VecV tau;
+          c.compute(*st, in, tau);
+          return tau;
+        };
+        return plant::VecV(command(2.0) - command(1.0));
+      };
+      const plant::VecV ft = feedback(*ct), fi = feedback(*ci);
+      for (int c = 0; c < m.nv(); ++c) {
+        EXPECT_NEAR(fi(c), diag(c) * ft(c), 1e-12 * std::abs(diag(c) * ft(c)))
+            << type << " channel " << c;
+        EXPECT_GT(std::abs(ft(c)), 1e-6) << type << " channel " << c;
+      }
+    }
+  }
+  // The setting survives the settings JSON of gain files and jobs.
+  ControllerSettings s;
+  s.pid_gains = PidGains::kInertia;
+  EXPECT_EQ(parse_controller_settings(controller_settings_json(s), s.control_period, "/settings")
+                .pid_gains,
+            PidGains::kInertia);
+  EXPECT_EQ(controller_settings_json(ControllerSettings{})["pid_gains"], "torque");
+  EXPECT_THROW(parse_controller_settings({{"pid_gains", "newton"}}, 1e-3, "/settings"),
+               std::invalid_argument);
 }
 
 TEST(BaselinesTest, NoneAndConstantCommandFixedTorques) {

@@ -38,6 +38,37 @@ TEST(Objective, AggregationsMatchClosedForms) {
   EXPECT_DOUBLE_EQ(aggregate_costs(o, c), 8.0);
 }
 
+// Weights: a scenario of weight w counts as w copies of itself. With integer weights the
+// weighted aggregates equal the unweighted ones of the list with each cost repeated w times;
+// equal weights of any size change nothing; N draws of weight 1/N count as one scenario.
+TEST(Objective, WeightedAggregationsCountAScenarioOfWeightWAsWCopies) {
+  ObjectiveSpec o;
+  const std::vector<double> c = {1.0, 4.0, 2.0, 3.0, 10.0}, w = {2, 1, 3, 1, 1};
+  std::vector<double> repeated;
+  for (size_t i = 0; i < c.size(); ++i) repeated.insert(repeated.end(), std::size_t(w[i]), c[i]);
+  const std::vector<double> equal(c.size(), 0.37);
+  for (Aggregation a : {Aggregation::kMean, Aggregation::kWorst, Aggregation::kCvar}) {
+    o.aggregation = a;
+    for (double level : {0.0, 0.5, 0.6, 0.7, 0.9}) {
+      o.cvar_level = level;
+      EXPECT_NEAR(aggregate_costs(o, c, w), aggregate_costs(o, repeated), 1e-12)
+          << to_string(a) << " level " << level;
+      EXPECT_NEAR(aggregate_costs(o, c, equal), aggregate_costs(o, c), 1e-12) << to_string(a);
+    }
+  }
+  // Mean: (2*1 + 4 + 3*2 + 3 + 10) / 8 = 25 / 8 by hand.
+  o.aggregation = Aggregation::kMean;
+  EXPECT_DOUBLE_EQ(aggregate_costs(o, c, w), 25.0 / 8.0);
+  // Three draws of weight 1/3 of one scenario beside another of weight 1: (5 + (1+2+6)/3) / 2.
+  const std::vector<double> draws = {5.0, 1.0, 2.0, 6.0}, third = {1.0, 1 / 3.0, 1 / 3.0, 1 / 3.0};
+  EXPECT_NEAR(aggregate_costs(o, draws, third), 4.0, 1e-14);
+  // CVaR at 0.8 of 8 weight units: the worst 1.6 units are 10 (1) and 0.6 of 4: (10 + 2.4) / 1.6.
+  o.aggregation = Aggregation::kCvar;
+  o.cvar_level = 0.8;
+  EXPECT_NEAR(aggregate_costs(o, c, w), 12.4 / 1.6, 1e-12);
+  EXPECT_THROW(aggregate_costs(o, c, std::vector<double>{1.0, 2.0}), std::invalid_argument);
+}
+
 TEST(Objective, EarlierFailureCostsMoreAndAllFailuresRankBehindP) {
   ObjectiveSpec o;
   RolloutResult early, late;

@@ -100,29 +100,31 @@ TEST(Pruning, PrefixBoundsNeverExceedTheFinalMetrics) {
   EXPECT_GT(checked, 1000);
 }
 
-// Candidates whose cost is below their threshold get exactly the unpruned cost; pruned ones
-// report a value between the threshold and their true cost.
-TEST(Pruning, EvaluatorReportsExactCostsBelowTheThresholdAndBoundsAbove) {
-  const TuningProblem p = problem_with_disturbances();
-  Evaluator ev(p, 2);
+// Nine candidates around the default gains (mostly completed rollouts, a spread of costs).
+Eigen::MatrixXd candidates_around_defaults(const Evaluator& ev) {
   const int n = 9;  // odd: the evaluator's last candidate goes alone, the others in pairs
   Eigen::MatrixXd X(ev.bounds().dimension(), n);
-  // Around the default gains (mostly completed rollouts, a spread of costs).
   const Eigen::VectorXd range = ev.bounds().upper - ev.bounds().lower;
   for (int i = 0; i < n; ++i)
     X.col(i) = (ev.initial_point() + range * (0.06 * i - 0.2))
                    .cwiseMax(ev.bounds().lower)
                    .cwiseMin(ev.bounds().upper);
-  Eigen::VectorXd exact, pruned;
-  ev.evaluate(X, 0, 5, &exact);
-  // Thresholds around the median cost: about half the candidates must be pruned.
-  Eigen::VectorXd sorted = exact;
+  return X;
+}
+
+// Evaluates X with thresholds at the median of its exact costs: candidates below get exactly
+// the exact cost, the others a value between the threshold and their exact cost; about half
+// must be pruned and some rollouts abandoned.
+void expect_exact_below_and_bounds_above(Evaluator& ev, const Eigen::MatrixXd& X,
+                                         const Eigen::VectorXd& exact) {
+  const auto n = X.cols();
+  Eigen::VectorXd sorted = exact, pruned;
   std::sort(sorted.data(), sorted.data() + n);
   const Eigen::VectorXd thr = Eigen::VectorXd::Constant(n, sorted(n / 2));
   const EvaluationStats before = ev.stats();
   ev.evaluate(X, 0, 5, &pruned, &thr);
   int n_pruned = 0;
-  for (int i = 0; i < n; ++i) {
+  for (Eigen::Index i = 0; i < n; ++i) {
     if (exact(i) < thr(i)) {
       EXPECT_EQ(pruned(i), exact(i)) << "candidate " << i;
     } else {
@@ -136,11 +138,47 @@ TEST(Pruning, EvaluatorReportsExactCostsBelowTheThresholdAndBoundsAbove) {
   EXPECT_GT(after.rollouts_abandoned + after.rollouts_skipped - before.rollouts_abandoned -
                 before.rollouts_skipped,
             0);
+}
+
+// Candidates whose cost is below their threshold get exactly the unpruned cost; pruned ones
+// report a value between the threshold and their true cost.
+TEST(Pruning, EvaluatorReportsExactCostsBelowTheThresholdAndBoundsAbove) {
+  const TuningProblem p = problem_with_disturbances();
+  Evaluator ev(p, 2);
+  const Eigen::MatrixXd X = candidates_around_defaults(ev);
+  Eigen::VectorXd exact;
+  ev.evaluate(X, 0, 5, &exact);
+  expect_exact_below_and_bounds_above(ev, X, exact);
   // +inf thresholds change nothing.
-  const Eigen::VectorXd inf = Eigen::VectorXd::Constant(n, INFINITY);
+  const Eigen::VectorXd inf = Eigen::VectorXd::Constant(X.cols(), INFINITY);
   Eigen::VectorXd again;
   ev.evaluate(X, 0, 5, &again, &inf);
-  for (int i = 0; i < n; ++i) EXPECT_EQ(again(i), exact(i));
+  for (Eigen::Index i = 0; i < X.cols(); ++i) EXPECT_EQ(again(i), exact(i));
+}
+
+// Scenario weights (a job's noise draws): a candidate's cost is the weighted mean of the costs
+// its scenarios have at weight 1 (the weights change no rollout), and pruning bounds that
+// weighted mean: exact below the threshold, between the threshold and the cost above it.
+TEST(Pruning, WeightedScenariosArePrunedAgainstTheWeightedMean) {
+  const TuningProblem unit = problem_with_disturbances();
+  TuningProblem p = unit;
+  const std::vector<double> w = {0.25, 3.0, 1.0 / 3.0};
+  for (size_t s = 0; s < w.size(); ++s) p.scenarios[s].weight = w[s];
+  Evaluator ev(p, 2), ev_unit(unit, 2);
+  const Eigen::MatrixXd X = candidates_around_defaults(ev);
+  Eigen::VectorXd exact;
+  ev.evaluate(X, 0, 5, &exact);
+  for (Eigen::Index i = 0; i < X.cols(); ++i) {
+    const std::vector<ScenarioScore> per =
+        ev_unit.score(ev_unit.params_for(X.col(i)), unit.scenarios, 0, 5, nullptr);
+    double num = 0.0, den = 0.0;
+    for (size_t s = 0; s < w.size(); ++s) {
+      num += w[s] * per[s].cost;
+      den += w[s];
+    }
+    EXPECT_NEAR(exact(i), num / den, 1e-13 * std::abs(num / den)) << "candidate " << i;
+  }
+  expect_exact_below_and_bounds_above(ev, X, exact);
 }
 
 // What the bounded_cost() tests share: the problem, its evaluator, reference and true plants.

@@ -28,6 +28,18 @@ tuner::Scenario scenario_from_job(const jobs::ScenarioSpec& s, const plant::Actu
   return out;
 }
 
+void append_draws(const tuner::Scenario& s, int place, int draws,
+                  std::vector<tuner::Scenario>* out) {
+  for (int k = 1; k <= draws; ++k) {
+    tuner::Scenario d = s;
+    if (k > 1) d.name += "#" + std::to_string(k);
+    d.weight = 1.0 / draws;
+    d.stream_index = place;
+    d.draw = k - 1;
+    out->push_back(std::move(d));
+  }
+}
+
 tuner::TuningProblem problem_from_job(const jobs::JobSpec& job, const std::string& file) {
   std::vector<jobs::JobIssue> issues;
   tuner::TuningProblem p;
@@ -41,12 +53,13 @@ tuner::TuningProblem problem_from_job(const jobs::JobSpec& job, const std::strin
     if (ps.tuned) p.bounds.push_back({ps.name, ps.lower, ps.upper, ps.log_scale});
   p.scenarios.clear();
   for (size_t i = 0; i < job.scenarios.size(); ++i)
-    p.scenarios.push_back(scenario_from_job(job.scenarios[i], job.actuation,
-                                            "/scenarios/" + std::to_string(i), &issues));
+    append_draws(scenario_from_job(job.scenarios[i], job.actuation,
+                                   "/scenarios/" + std::to_string(i), &issues),
+                 static_cast<int>(i), job.scenarios[i].draws, &p.scenarios);
   for (size_t i = 0; i < job.validation_scenarios.size(); ++i)
-    p.validation.push_back(scenario_from_job(job.validation_scenarios[i], job.actuation,
-                                             "/validation_scenarios/" + std::to_string(i),
-                                             &issues));
+    append_draws(scenario_from_job(job.validation_scenarios[i], job.actuation,
+                                   "/validation_scenarios/" + std::to_string(i), &issues),
+                 static_cast<int>(i), job.validation_scenarios[i].draws, &p.validation);
   p.reference.base = job.reference.base;
   p.reference.arm = job.reference.arm;
   if (!job.reference.arm_initial_guess.empty())

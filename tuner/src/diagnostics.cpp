@@ -323,13 +323,14 @@ Diagnostics diagnose(Evaluator& ev, const Eigen::VectorXd& x, const controllers:
   dt = ev.score(defaults, pb.scenarios, run, batch, &d.default_tuning_cost);
   if (!pb.validation.empty())
     dv = ev.score(defaults, pb.validation, run, batch, &d.default_validation_cost);
-  auto aggregate = [&](const std::vector<ScenarioScore>& ss) {
+  auto aggregate = [&](const std::vector<ScenarioScore>& ss, const std::vector<Scenario>& list) {
     std::vector<double> c;
     for (const auto& s : ss) c.push_back(s.cost);
-    return c.empty() ? std::numeric_limits<double>::quiet_NaN() : aggregate_costs(pb.objective, c);
+    return c.empty() ? std::numeric_limits<double>::quiet_NaN()
+                     : aggregate_costs(pb.objective, c, scenario_weights(list));
   };
-  d.tuning_cost = aggregate(tuning);
-  d.validation_cost = aggregate(validation);
+  d.tuning_cost = aggregate(tuning, pb.scenarios);
+  d.validation_cost = aggregate(validation, pb.validation);
   if (std::isfinite(d.validation_cost) && d.tuning_cost > 0.0)
     d.heldout_ratio = d.validation_cost / d.tuning_cost;
   // The delay margin; not measured (NaN) when every tuning scenario has drives of its own.

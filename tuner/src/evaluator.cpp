@@ -55,9 +55,14 @@ Scenario scenario_with_draws(const Scenario& s, std::uint64_t seed, std::uint64_
                              std::uint64_t batch, std::size_t index) {
   Scenario d = s;
   const std::uint64_t base = s.noise_seed;  // a scenario's own seed shifts its streams
-  d.noise_seed = common::stream_key({seed, run, batch, static_cast<std::uint64_t>(index), base, 1});
-  d.env.wind.seed =
-      common::stream_key({seed, run, batch, static_cast<std::uint64_t>(index), base, 2});
+  const auto place = static_cast<std::uint64_t>(s.stream_index >= 0 ? s.stream_index : index);
+  auto key = [&](std::uint64_t stream) {
+    if (s.draw == 0) return common::stream_key({seed, run, batch, place, base, stream});
+    return common::stream_key(
+        {seed, run, batch, place, base, stream, static_cast<std::uint64_t>(s.draw)});
+  };
+  d.noise_seed = key(1);
+  d.env.wind.seed = key(2);
   return d;
 }
 
@@ -295,7 +300,8 @@ void Evaluator::run_pairs(PreparedBatch& b, const std::function<bool(int*, int*)
             runs.push_back(std::make_unique<RolloutRun>(
                 truth, *controller_, b.params[i], b.draws[u], impl_->reference,
                 problem_->simulation, traces[static_cast<size_t>(c * ns + s)], false));
-            scenarios.push_back({runs.back().get(), &truth, reference_of(reference_values_, u)});
+            scenarios.push_back(
+                {runs.back().get(), &truth, reference_of(reference_values_, u), b.draws[u].weight});
           }
         }
         auto of = [&](int c) {
@@ -410,6 +416,7 @@ void Evaluator::evaluate(const Eigen::MatrixXd& X, std::uint64_t run, std::uint6
       throw std::logic_error("evaluate: the executor returned no cost for candidate " +
                              std::to_string(i) + " of a pruning batch");
   std::vector<double> per(static_cast<size_t>(ns));
+  const std::vector<double> weights = scenario_weights(pb.scenarios);
   for (int i = 0; i < n; ++i) {
     for (int s = 0; s < ns; ++s) {
       const RolloutResult& r = results[static_cast<size_t>(i * ns + s)];
@@ -421,7 +428,7 @@ void Evaluator::evaluate(const Eigen::MatrixXd& X, std::uint64_t run, std::uint6
     // A pruning batch's costs come from bounded_cost(): the aggregate of the same scenario
     // costs, or the bound that pruned the candidate (its abandoned rollouts have no metrics).
     (*costs)(i) = prepared.prunes() ? prepared.costs[static_cast<size_t>(i)]
-                                    : aggregate_costs(pb.objective, per);
+                                    : aggregate_costs(pb.objective, per, weights);
     ++st.candidates;  // every scenario started: rollouts_skipped stays 0
   }
   add_stats(&stats_, batch_stats_);
@@ -529,6 +536,7 @@ std::vector<std::vector<ScenarioScore>> Evaluator::score_with(
   });
   const size_t offset = validation ? pb.scenarios.size() : 0;
   if (aggregates) aggregates->clear();
+  const std::vector<double> weights = scenario_weights(scenarios);
   for (auto& scores : out) {
     std::vector<double> costs;
     for (size_t s = 0; s < ns; ++s) {
@@ -537,7 +545,7 @@ std::vector<std::vector<ScenarioScore>> Evaluator::score_with(
                         pb.simulation.duration);
       costs.push_back(scores[s].cost);
     }
-    if (aggregates) aggregates->push_back(aggregate_costs(pb.objective, costs));
+    if (aggregates) aggregates->push_back(aggregate_costs(pb.objective, costs, weights));
   }
   return out;
 }

@@ -163,33 +163,54 @@ double scenario_cost(const ObjectiveSpec& o, const RolloutResult& r,
   return std::isfinite(J) ? J : o.failure_penalty;  // undefined metric of a completed run
 }
 
-double aggregate_costs(const ObjectiveSpec& o, std::span<const double> costs) {
+double aggregate_costs(const ObjectiveSpec& o, std::span<const double> costs,
+                       std::span<const double> weights) {
   if (costs.empty()) return std::numeric_limits<double>::infinity();
+  if (!weights.empty() && weights.size() != costs.size())
+    throw std::invalid_argument("aggregate_costs: " + std::to_string(weights.size()) +
+                                " weights for " + std::to_string(costs.size()) + " costs");
+  auto weight = [&](size_t i) { return weights.empty() ? 1.0 : weights[i]; };
   switch (o.aggregation) {
     case Aggregation::kMean: {
-      double s = 0.0;
-      for (double c : costs) s += c;  // fixed order: deterministic
-      return s / static_cast<double>(costs.size());
+      double s = 0.0, w = 0.0;
+      for (size_t i = 0; i < costs.size(); ++i) {  // fixed order: deterministic
+        s += weight(i) * costs[i];
+        w += weight(i);
+      }
+      return s / w;
     }
     case Aggregation::kWorst:
       return *std::max_element(costs.begin(), costs.end());
     case Aggregation::kCvar: {
-      // Mean of the worst (1 - level) fraction, with the boundary sample weighted fractionally
-      // (Rockafellar-Uryasev on the empirical distribution).
-      std::vector<double> c(costs.begin(), costs.end());
-      std::sort(c.begin(), c.end(), std::greater<double>());
-      const double tail = (1.0 - o.cvar_level) * static_cast<double>(c.size());
+      // Mean of the worst (1 - level) share of the total weight, with the boundary sample
+      // weighted fractionally (Rockafellar-Uryasev on the weighted empirical distribution).
+      std::vector<size_t> order(costs.size());
+      double total = 0.0;
+      for (size_t i = 0; i < costs.size(); ++i) {
+        order[i] = i;
+        total += weight(i);
+      }
+      std::stable_sort(order.begin(), order.end(),
+                       [&](size_t a, size_t b) { return costs[a] > costs[b]; });
+      const double tail = (1.0 - o.cvar_level) * total;
       double acc = 0.0, w = 0.0;
-      for (double v : c) {
-        const double take = std::min(1.0, tail - w);
+      for (size_t i : order) {
+        const double take = std::min(weight(i), tail - w);
         if (take <= 0.0) break;
-        acc += take * v;
+        acc += take * costs[i];
         w += take;
       }
-      return w > 0.0 ? acc / w : c.front();
+      return w > 0.0 ? acc / w : costs[order.front()];
     }
   }
   return std::numeric_limits<double>::infinity();
+}
+
+std::vector<double> scenario_weights(std::span<const Scenario> scenarios) {
+  std::vector<double> w;
+  w.reserve(scenarios.size());
+  for (const Scenario& s : scenarios) w.push_back(s.weight);
+  return w;
 }
 
 }  // namespace tuner

@@ -205,8 +205,12 @@ class BoundedCostRun {
         samples_(rollout_samples(settings)),
         period_(period) {
     constexpr double kMargin = 1e-9;  // the bound vs the final metrics differ by ~1e-15
-    // Sum of scenario costs that proves cost >= threshold.
-    target_ = ns_ * (threshold + kMargin * std::abs(threshold));
+    for (const BoundedScenario& sc : scenarios) {
+      weights_.push_back(sc.weight);
+      total_weight_ += sc.weight;
+    }
+    // Weighted sum of scenario costs that proves cost >= threshold.
+    target_ = total_weight_ * (threshold + kMargin * std::abs(threshold));
     const double duration = (samples_ - 1) * settings.control_period;
     results->assign(static_cast<size_t>(ns_), RolloutResult{});
     bound_.assign(static_cast<size_t>(ns_), 0.0);
@@ -218,8 +222,8 @@ class BoundedCostRun {
     if (!std::isfinite(target_)) period_ = samples_;
   }
 
-  // The next request: every scenario's first period, then always the scenario whose bound rose
-  // most over its own last period (ties: the first). False once the cost is known (then
+  // The next request: every scenario's first period, then always the scenario whose weighted bound
+  // rose most over its own last period (ties: the first). False once the cost is known (then
   // result() holds it); it stays false.
   bool next(RolloutRun** run, int* upto) {
     if (finished_) return false;
@@ -233,11 +237,13 @@ class BoundedCostRun {
     int next = -1;
     for (int s = 0; s < ns_; ++s) {
       const auto u = static_cast<size_t>(s);
-      sum += bound_[u];
-      if (!done_[u] && (next < 0 || gain_[u] > gain_[static_cast<size_t>(next)])) next = s;
+      sum += weights_[u] * bound_[u];
+      if (!done_[u] && (next < 0 || weights_[u] * gain_[u] > weights_[static_cast<size_t>(next)] *
+                                                                 gain_[static_cast<size_t>(next)]))
+        next = s;
     }
     if (next < 0) {  // every scenario finished: the exact cost
-      out_.cost = aggregate_costs(objective_, bound_);
+      out_.cost = aggregate_costs(objective_, bound_, weights_);
       finished_ = true;
       return false;
     }
@@ -248,7 +254,7 @@ class BoundedCostRun {
         scenarios_[u].run->abandon();
         (*results_)[u] = scenarios_[u].run->finish(false);  // its metrics are not needed
       }
-      out_.cost = sum / ns_;
+      out_.cost = sum / total_weight_;
       out_.pruned = true;
       finished_ = true;
       return false;
@@ -287,8 +293,8 @@ class BoundedCostRun {
   std::vector<RolloutResult>* results_;
   const int ns_, samples_;
   int period_;
-  double target_ = 0.0;
-  std::vector<double> bound_, gain_;
+  double target_ = 0.0, total_weight_ = 0.0;
+  std::vector<double> bound_, gain_, weights_;
   std::vector<char> done_;
   std::vector<MetricBoundAccumulator> acc_;
   int first_ = 0;    // scenarios whose first period has run

@@ -127,6 +127,8 @@ bool Scenario::IsValid(std::string* why) const {
   if (!input_disturbance.allFinite()) {
     return fail(why, "input_disturbance", "non-finite", "must be finite");
   }
+  if (!pos(weight)) return fail(why, "weight", weight, "must be finite and > 0");
+  if (draw < 0) return fail(why, "draw", draw, "must be >= 0");
   std::string sub;
   if (!actuation.IsValid(&sub)) {
     if (why) *why = "actuation." + sub;

@@ -20,6 +20,13 @@
 //   unsaturated command exceeds the channel's torque limit with the same sign as e.
 //   Params: kp_wheel, ki_wheel, kd_wheel (N m/rad, N m/(rad s), N m s/rad), kp_arm, ki_arm,
 //   kd_arm, integral_limit (rad s).
+//   settings.pid_gains = kInertia: every channel's gains are multiplied by its nominal inertia
+//   Mbar_nom,cc(q) at the measured configuration, tau_c = ff_c + Mbar_nom,cc (kp e + ki I +
+//   kd e_dot); kp, ki, kd are then in 1/s^2, 1/s^3, 1/s (defaults 100, 50, 20 at the wheels
+//   and 400, 200, 40 on the arm: ct_pd's, with ki = 0.5/s x kp as in the torque arm defaults), so
+//   that one set of arm gains gives a shoulder and a wrist whose inertias differ a hundredfold
+//   the same bandwidth (in torque units the shared gains that suit the shoulder put the wrist
+//   at its delay limit). The anti-windup acts on the torque as above.
 //
 // "fuzzy_pid": the PID above with gains scheduled every step by a Mamdani-type fuzzy system:
 //   inputs e_n = clamp(e / e_scale, -1, 1), ed_n = clamp(e_dot / edot_scale, -1, 1);
@@ -93,7 +100,7 @@ double fuzzy_inference(const FuzzyTable& table, double e_n, double ed_n);
 struct PidState : ControllerState {
   using ControllerState::ControllerState;
   plant::VecV integral;    ///< I per channel, rad s
-  plant::VecV kp, ki, kd;  ///< gains used in the last step (scheduled for fuzzy_pid)
+  plant::VecV kp, ki, kd;  ///< torque gains used in the last step (fuzzy-scheduled, inertia-scaled)
 };
 
 /// "pid" (fuzzy = false) and "fuzzy_pid" (fuzzy = true).

@@ -109,6 +109,15 @@ enum class Feedforward {
   kNominal   ///< + Mbar_nom qdd_ref + h_nom(q, eta) (full nominal inverse dynamics)
 };
 
+/// Units of the PID-type controllers' gains.
+enum class PidGains {
+  kTorque,  ///< tau_c = kp e + ki I + kd e_dot (N m/rad, N m/(rad s), N m s/rad)
+  /// tau_c = Mbar_nom,cc(q) (kp e + ki I + kd e_dot) (1/s^2, 1/s^3, 1/s): per unit of the
+  /// channel's nominal inertia at the measured configuration, so that one set of gains gives
+  /// every joint the same bandwidth whatever its inertia
+  kInertia
+};
+
 /// RBF compensator structure (see rbf_network.hpp for the adaptive law). Normalised units:
 /// the network sees x = signal / input_scale and produces the torque
 /// f_hat_c = Mbar_nom,cc(q) output_scale W_c'h(x): output_scale is an acceleration (rad/s^2
@@ -186,6 +195,7 @@ struct ControllerSettings {
   bool friction_compensation = true;  ///< add the nominal friction torques to model-based laws
   WheelAccelerationReference wheel_acceleration = WheelAccelerationReference::kFeedforward;
   Feedforward pid_feedforward = Feedforward::kGravity;  ///< "pid" and "fuzzy_pid"
+  PidGains pid_gains = PidGains::kTorque;               ///< "pid" and "fuzzy_pid"
   /// Fuzzy PID 7x7 rule tables (row: e class NB..PB, column: e_dot class NB..PB), entries in
   /// -3..3 (NB..PB). Empty: the documented default tables (baselines.hpp).
   std::vector<int> fuzzy_kp_rules, fuzzy_ki_rules, fuzzy_kd_rules;

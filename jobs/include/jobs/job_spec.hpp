@@ -83,6 +83,10 @@ struct ScenarioSpec {
   Variations variations{};
   /// Seed of the noise / gust streams; empty = derived from the job seed and scenario index.
   std::optional<std::uint64_t> seed;
+  /// Noise draws per evaluation (>= 1): the engine runs the scenario `draws` times with
+  /// independent streams, each of weight 1 / draws (tuner::Scenario::weight), named name,
+  /// name#2, ..., name#draws.
+  int draws = 1;
 };
 
 struct ObjectiveTerm {

@@ -280,7 +280,9 @@ class Evaluator {
   std::unique_ptr<Impl> impl_;
 };
 
-/// Scenario with its random streams set for (seed, run, batch, scenario index).
+/// Scenario with its random streams set for (seed, run, batch, place, draw): the place is
+/// s.stream_index, or `index` (the scenario's place in its list) when that is -1; the draw is
+/// s.draw (Scenario::stream_index, draw).
 Scenario scenario_with_draws(const Scenario& s, std::uint64_t seed, std::uint64_t run,
                              std::uint64_t batch, std::size_t index);
 

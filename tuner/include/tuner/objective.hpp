@@ -5,7 +5,11 @@
 //                      + w_rev max(0, reversal_fraction / thr_rev - 1)
 //                      + w_chat max(0, chattering / thr_chat - 1)
 //                  J_s = P (2 - t_stop / T)                             (stopped early at t_stop)
-//   aggregate      mean_s J_s | max_s J_s | CVaR_level (mean of the worst (1 - level) share)
+//   aggregate      sum_s v_s J_s / sum_s v_s | max_s J_s | CVaR_level (mean of the worst
+//                  (1 - level) share of the total weight)
+//
+// v_s: the scenario's weight (Scenario::weight, 1 unless the scenario is one of the noise
+// draws of a job scenario with `draws` > 1, whose draws share the weight of one scenario).
 //
 // m_i,s: metric i of the candidate on scenario s (names of tuner::Metrics::to_map(), e.g.
 // "joint_rmse", "lateral_rmse"). With normalisation (the default) d_i,s = max(|r_i,s|, f_i):
@@ -118,7 +122,13 @@ std::vector<std::string> metric_names();
 double scenario_cost(const ObjectiveSpec& objective, const RolloutResult& result,
                      std::span<const double> reference, double duration);
 
-/// Aggregate of scenario costs (mean, worst or CVaR). Empty input -> +inf.
-double aggregate_costs(const ObjectiveSpec& objective, std::span<const double> costs);
+/// Aggregate of scenario costs (weighted mean, worst or weighted CVaR; formula in the file
+/// comment). `weights`: one positive weight per cost, or empty for equal weights. Empty costs
+/// -> +inf. Throws std::invalid_argument when weights has another size than costs.
+double aggregate_costs(const ObjectiveSpec& objective, std::span<const double> costs,
+                       std::span<const double> weights = {});
+
+/// The weights (Scenario::weight) of a scenario list, in order: aggregate_costs()'s weights.
+std::vector<double> scenario_weights(std::span<const Scenario> scenarios);
 
 }  // namespace tuner

@@ -4,8 +4,8 @@
 // replaces p_i when c_i < p_i, and the global best is the least p_i), so any reported cost
 // c >= p_i leaves the swarm exactly as the true cost would (Optimizer::prune_thresholds()).
 // The evaluator therefore runs a candidate's scenarios side by side, `period` control samples
-// at a time (bounded_cost(): each next period goes to the scenario whose bound rose most in
-// its last one), bounds the final aggregate from below with what it has seen so far, and once
+// at a time (bounded_cost(): each next period goes to the scenario whose weighted bound rose most
+// in its last one), bounds the final aggregate from below with what it has seen so far, and once
 // the bound reaches the threshold abandons the candidate and reports the bound.
 //
 // Why the bounds hold: every scenario-cost term is a non-negative weight times a metric that
@@ -17,9 +17,10 @@
 // the failure penalty P, so a scenario's bound is min(P, objective_value(lb)): the objective
 // of the lower bounds, with their floors and the division by sum_i w_i, which is a lower bound
 // because every term (max(lb, f) / d) and hinge is non-decreasing in its metric.
-// Worst-case and CVaR aggregates are >= the mean, so the mean of the scenario bounds bounds
-// all three aggregations. The result is a pure function of the candidate's own rollouts:
-// bit-identical for any thread count, and the tuned result equals an unpruned run (tested).
+// Worst-case and CVaR aggregates are >= the (weighted) mean, so the weighted mean of the
+// scenario bounds bounds all three aggregations. The result is a pure function of the candidate's
+// own rollouts: bit-identical for any thread count, and the tuned result equals an unpruned run
+// (tested).
 //
 // Thread safety: pure functions; a MetricBoundAccumulator belongs to one rollout.
 #pragma once
@@ -100,6 +101,7 @@ struct BoundedScenario {
   RolloutRun* run;
   const plant::Model* plant;
   std::span<const double> reference;
+  double weight = 1.0;  ///< the scenario's weight in the aggregate (Scenario::weight)
 };
 
 /// What bounded_cost() found for one candidate.
@@ -110,8 +112,8 @@ struct BoundedCost {
 
 /// The cost of one candidate over its scenarios, or a proof that it is >= `threshold`. The
 /// rollouts run a period at a time: first every scenario's first `period` samples, then always
-/// the scenario whose cost bound rose most over its own last period (ties: the first). As soon
-/// as the mean of the scenario bounds (exact costs for the finished ones) reaches the
+/// the scenario whose weighted cost bound rose most over its own last period (ties: the first). As
+/// soon as the weighted mean of the scenario bounds (exact costs for the finished ones) reaches the
 /// threshold, up to a relative margin of 1e-9 against rounding, the running rollouts are
 /// abandoned and that mean is the result (pruned). A few scenarios usually carry most of a
 /// poor candidate's cost and most of a rollout's cost accrues in its first samples; this order

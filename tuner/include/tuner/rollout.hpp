@@ -80,6 +80,16 @@ struct Scenario {
   /// score_late_drives() leaves its drives as they are.
   bool own_drives = false;
   std::uint64_t noise_seed = 0;
+  /// Weight of the scenario's cost in the aggregate (aggregate_costs(), > 0). A job scenario
+  /// with `draws` N becomes N scenarios of weight 1/N, one per noise draw, so that together
+  /// they count as one scenario in a mean or CVaR.
+  double weight = 1.0;
+  /// Where its random streams come from (scenario_with_draws()): the place `stream_index` (-1:
+  /// the scenario's own place in its list) and the draw number `draw` (>= 0). The draws of one
+  /// job scenario share its place in the job, so that adding draws to one scenario leaves the
+  /// streams of every other unchanged; draw 0 has the streams of a scenario without draws.
+  int stream_index = -1;
+  int draw = 0;
 
   bool IsValid(std::string* why) const;
 };
