@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# Whole-program test of the seed experiments' RBF compensator (jobs/paper/*.json, choice "RBF"):
+# the seed's reaching law (no integral action) leaves the 300 g payload to the RBF network, so
+# with each file's default gains and its RBF scales the arm must hold its pose under the load
+# scenario (every joint within 1e-3 rad over the last second), while the same rollout with the
+# product's default RBF scales lets the wrist fall (an error above 0.5 rad): the check can fail,
+# and the files' scales are what carries the load.
+set -euo pipefail
+TUNER=$1
+SRC=$2
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+python3 - "$TUNER" "$SRC" "$tmp" <<'PY'
+import copy, csv, json, subprocess, sys
+tuner, src, tmp = sys.argv[1:4]
+checked = 0
+for name in ["ablation", "comparison", "robustness", "response"]:
+    doc = json.load(open(f"{src}/jobs/paper/{name}.json"))
+    load = next(s["name"] for s in doc["base_job"]["scenarios"] if "payload" in s)
+    for variant in doc["variants"]:
+        rbf = variant.get("controller", {}).get("settings", {}).get("rbf")
+        if not (isinstance(rbf, dict) and rbf.get("enabled")):
+            continue
+        for label in ["file", "product"]:
+            job = copy.deepcopy(doc["base_job"])
+            job["name"] = "payload"
+            job["controller"] = copy.deepcopy(variant["controller"])
+            if label == "product":
+                for key in ["input_scale", "output_scale", "leakage"]:
+                    job["controller"]["settings"]["rbf"].pop(key)
+            json.dump(job, open(f"{tmp}/job.json", "w"))
+            subprocess.run([tuner, "simulate", f"{tmp}/job.json", "--scenario", load,
+                            "--trace", f"{tmp}/trace.csv"], check=True,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            rows = list(csv.DictReader(open(f"{tmp}/trace.csv")))
+            end = float(rows[-1]["time_s"])
+            worst = max(abs(float(r[f"error_q{j}_rad"])) for r in rows
+                        if float(r["time_s"]) >= end - 1.0 for j in (1, 2, 3))
+            where = f"{name} / {variant['name']} / {load} with the {label}'s RBF scales"
+            if label == "file" and not worst < 1e-3:
+                sys.exit(f"{where}: joint error {worst:.3g} rad in the last second, limit 1e-3")
+            if label == "product" and not worst > 0.5:
+                sys.exit(f"{where}: joint error {worst:.3g} rad, expected the wrist to fall (> 0.5)")
+            print(f"paper_rbf_payload: {where}: largest joint error in the last second "
+                  f"{worst:.3g} rad")
+        checked += 1
+if checked < 5:
+    sys.exit(f"expected 5 RBF variants in the paper files, found {checked}")
+PY
