@@ -2,9 +2,10 @@
 # Whole-program test of the seed experiments' RBF compensator (jobs/paper/*.json, choice "RBF"):
 # the seed's reaching law (no integral action) leaves the 300 g payload to the RBF network, so
 # with each file's default gains and its RBF scales the arm must hold its pose under the load
-# scenario (every joint within 1e-3 rad over the last second), while the same rollout with the
-# product's default RBF scales lets the wrist fall (an error above 0.5 rad): the check can fail,
-# and the files' scales are what carries the load.
+# scenario (every arm joint within 1e-3 rad over the last second), while the same rollout with
+# the product's default RBF scales lets the arm fall (an arm-joint error above 0.5 rad; the
+# wrist falls 1.57 rad): the check can fail, and the files' scales are what carries the load.
+# The second half depends on the product's default FOSMC gains and RBF scales, on purpose.
 set -euo pipefail
 TUNER=$1
 SRC=$2
@@ -29,9 +30,11 @@ for name in ["ablation", "comparison", "robustness", "response"]:
                 for key in ["input_scale", "output_scale", "leakage"]:
                     job["controller"]["settings"]["rbf"].pop(key)
             json.dump(job, open(f"{tmp}/job.json", "w"))
-            subprocess.run([tuner, "simulate", f"{tmp}/job.json", "--scenario", load,
-                            "--trace", f"{tmp}/trace.csv"], check=True,
-                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            run = subprocess.run([tuner, "simulate", f"{tmp}/job.json", "--scenario", load,
+                                  "--trace", f"{tmp}/trace.csv"], capture_output=True, text=True)
+            if run.returncode != 0:
+                sys.exit(f"{name} / {variant['name']}: tuner simulate exited {run.returncode}:\n"
+                         + run.stderr)
             rows = list(csv.DictReader(open(f"{tmp}/trace.csv")))
             end = float(rows[-1]["time_s"])
             worst = max(abs(float(r[f"error_q{j}_rad"])) for r in rows
@@ -40,7 +43,7 @@ for name in ["ablation", "comparison", "robustness", "response"]:
             if label == "file" and not worst < 1e-3:
                 sys.exit(f"{where}: joint error {worst:.3g} rad in the last second, limit 1e-3")
             if label == "product" and not worst > 0.5:
-                sys.exit(f"{where}: joint error {worst:.3g} rad, expected the wrist to fall (> 0.5)")
+                sys.exit(f"{where}: joint error {worst:.3g} rad, expected the arm to fall (> 0.5)")
             print(f"paper_rbf_payload: {where}: largest joint error in the last second "
                   f"{worst:.3g} rad")
         checked += 1
