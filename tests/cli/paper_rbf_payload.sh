@@ -15,6 +15,7 @@ python3 - "$TUNER" "$SRC" "$tmp" <<'PY'
 import copy, csv, json, subprocess, sys
 tuner, src, tmp = sys.argv[1:4]
 checked = 0
+worst_of = {}  # job and scenario -> largest arm-joint error over the last second
 for name in ["ablation", "comparison", "robustness", "response"]:
     doc = json.load(open(f"{src}/jobs/paper/{name}.json"))
     load = next(s["name"] for s in doc["base_job"]["scenarios"] if "payload" in s)
@@ -29,16 +30,20 @@ for name in ["ablation", "comparison", "robustness", "response"]:
             if label == "product":
                 for key in ["input_scale", "output_scale", "leakage"]:
                     job["controller"]["settings"]["rbf"].pop(key)
-            json.dump(job, open(f"{tmp}/job.json", "w"))
-            run = subprocess.run([tuner, "simulate", f"{tmp}/job.json", "--scenario", load,
-                                  "--trace", f"{tmp}/trace.csv"], capture_output=True, text=True)
-            if run.returncode != 0:
-                sys.exit(f"{name} / {variant['name']}: tuner simulate exited {run.returncode}:\n"
-                         + run.stderr)
-            rows = list(csv.DictReader(open(f"{tmp}/trace.csv")))
-            end = float(rows[-1]["time_s"])
-            worst = max(abs(float(r[f"error_q{j}_rad"])) for r in rows
-                        if float(r["time_s"]) >= end - 1.0 for j in (1, 2, 3))
+            key = json.dumps([job, load], sort_keys=True)
+            if key not in worst_of:  # variants that build the same job share one rollout
+                json.dump(job, open(f"{tmp}/job.json", "w"))
+                run = subprocess.run([tuner, "simulate", f"{tmp}/job.json", "--scenario", load,
+                                      "--trace", f"{tmp}/trace.csv"],
+                                     capture_output=True, text=True)
+                if run.returncode != 0:
+                    sys.exit(f"{name} / {variant['name']}: tuner simulate exited "
+                             f"{run.returncode}:\n" + run.stderr)
+                rows = list(csv.DictReader(open(f"{tmp}/trace.csv")))
+                end = float(rows[-1]["time_s"])
+                worst_of[key] = max(abs(float(r[f"error_q{j}_rad"])) for r in rows
+                                    if float(r["time_s"]) >= end - 1.0 for j in (1, 2, 3))
+            worst = worst_of[key]
             where = f"{name} / {variant['name']} / {load} with the {label}'s RBF scales"
             if label == "file" and not worst < 1e-3:
                 sys.exit(f"{where}: joint error {worst:.3g} rad in the last second, limit 1e-3")
